@@ -1,0 +1,36 @@
+cmake_minimum_required(VERSION 3.25)
+project(tractor_slip_hil VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(HIL_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
+option(HIL_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(HIL_BUILD_TESTS "Build the GoogleTest suites" ON)
+
+include(cmake/Warnings.cmake)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(SUNDIALS REQUIRED)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(fmt REQUIRED)
+
+# Absolute path of the source tree, so that programs and tests find config/ wherever they run.
+set(HIL_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
+
+add_subdirectory(plant)
+add_subdirectory(ecu)
+add_subdirectory(tools)
+
+if(HIL_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(test)
+endif()

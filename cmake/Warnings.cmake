@@ -1,0 +1,12 @@
+# Project-wide compile flags: warnings (clean at -Wall -Wextra -Wpedantic -Wshadow -Wconversion),
+# optional -Werror, optional ASan+UBSan. Applied through an interface target so that third-party
+# headers included as SYSTEM stay quiet.
+add_library(hil_warnings INTERFACE)
+target_compile_options(hil_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion -Wnon-virtual-dtor
+  $<$<BOOL:${HIL_WERROR}>:-Werror>)
+
+if(HIL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()

@@ -1,0 +1,1 @@
+# Controller library (firmware-style, single precision). Filled by the controller issue.

@@ -1,0 +1,93 @@
+// The only code that links SUNDIALS CVODE. Advances the plant by one fixed tick with a stop time at
+// the tick boundary: BDF, dense direct linear solver, difference-quotient Jacobian. All SUNDIALS
+// objects are created once in the constructor; step_tick() allocates nothing and never throws.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+
+#include "hil/plant/model.hpp"
+#include "hil/plant/signal.hpp"
+
+namespace hil::plant {
+
+struct IntegratorSettings {
+  double tick_s = 1e-3;
+  double relative_tolerance = 1e-6;
+  std::array<double, kNumStates> absolute_tolerance{1e-6, 1e-4, 1e-8, 1e-8, 10.0, 1e-6, 1e-8, 1e-8};
+  long max_internal_steps_per_tick = 500;
+  int max_order = 5;
+  // Re-initialise CVODE when the valve voltage moves to another branch of the valve map (the
+  // paper-stated minimum), or on every change of the commanded flow ratio.
+  bool reinit_on_every_valve_change = false;
+};
+
+struct WorkCounters {
+  std::int64_t steps = 0;
+  std::int64_t rhs_evals = 0;       // including those for the difference-quotient Jacobian
+  std::int64_t jacobian_evals = 0;
+  std::int64_t reinits = 0;
+  WorkCounters& operator+=(const WorkCounters& o) noexcept {
+    steps += o.steps;
+    rhs_evals += o.rhs_evals;
+    jacobian_evals += o.jacobian_evals;
+    reinits += o.reinits;
+    return *this;
+  }
+};
+
+enum class StepStatus : int {
+  kOk = 0,
+  kTooMuchWork = 1,     // the per-tick bound on internal steps was hit
+  kSolverFailure = 2,   // CVODE error or convergence failure; state left at the last good point
+};
+
+const char* to_string(StepStatus s) noexcept;
+
+class PlantIntegrator {
+ public:
+  // `plant` and `soil` must outlive the integrator. Throws std::runtime_error if SUNDIALS set-up
+  // fails or the settings are invalid.
+  PlantIntegrator(const TractorPlant& plant, const Signal& soil, const IntegratorSettings& settings,
+                  const State& x0, double valve_voltage_V);
+  ~PlantIntegrator();
+  PlantIntegrator(const PlantIntegrator&) = delete;
+  PlantIntegrator& operator=(const PlantIntegrator&) = delete;
+
+  // Zero-order hold of the valve command from the next tick on.
+  void set_valve_voltage(double voltage_V) noexcept;
+  // Advance one tick. Real-time safe.
+  StepStatus step_tick() noexcept;
+
+  double time_s() const noexcept { return static_cast<double>(tick_) * settings_.tick_s; }
+  std::int64_t tick() const noexcept { return tick_; }
+  const State& state() const noexcept { return x_; }
+  double valve_voltage_V() const noexcept { return valve_voltage_V_; }
+  double soil_k_N_per_m2() const noexcept;
+  PlantOutputs outputs() const noexcept;
+  const WorkCounters& last_tick_work() const noexcept { return last_; }
+  const WorkCounters& total_work() const noexcept { return total_; }
+  const IntegratorSettings& settings() const noexcept { return settings_; }
+
+  // Called by the CVODE right-hand side trampoline.
+  int rhs(double t, const double* y, double* ydot) const noexcept;
+
+ private:
+  void reinit(double t) noexcept;
+  void read_counters(WorkCounters& c) const noexcept;
+
+  struct Sundials;
+  const TractorPlant& plant_;
+  const Signal& soil_;
+  IntegratorSettings settings_;
+  std::unique_ptr<Sundials> s_;
+  State x_;
+  std::int64_t tick_ = 0;
+  double valve_voltage_V_;
+  bool reinit_pending_ = false;
+  WorkCounters last_{}, total_{};
+  std::int64_t reinits_ = 0;
+};
+
+}  // namespace hil::plant

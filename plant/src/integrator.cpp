@@ -1,0 +1,187 @@
+#include "hil/plant/integrator.hpp"
+
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace hil::plant {
+namespace {
+
+// Breakpoints closer than this to a tick boundary are taken at the boundary.
+constexpr double kBreakpointSnap_s = 1e-9;
+
+int rhs_trampoline(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
+  const auto* self = static_cast<const PlantIntegrator*>(user);
+  return self->rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+}
+
+void check(bool ok, const char* what) {
+  if (!ok) throw std::runtime_error(std::string("CVODE set-up failed: ") + what);
+}
+
+}  // namespace
+
+const char* to_string(StepStatus s) noexcept {
+  switch (s) {
+    case StepStatus::kOk: return "ok";
+    case StepStatus::kTooMuchWork: return "too much work in one tick";
+    case StepStatus::kSolverFailure: return "solver failure";
+  }
+  return "?";
+}
+
+struct PlantIntegrator::Sundials {
+  SUNContext ctx = nullptr;
+  N_Vector y = nullptr;
+  N_Vector abstol = nullptr;
+  SUNMatrix a = nullptr;
+  SUNLinearSolver ls = nullptr;
+  void* cvode = nullptr;
+  ~Sundials() {
+    if (cvode != nullptr) CVodeFree(&cvode);
+    if (ls != nullptr) SUNLinSolFree(ls);
+    if (a != nullptr) SUNMatDestroy(a);
+    if (abstol != nullptr) N_VDestroy(abstol);
+    if (y != nullptr) N_VDestroy(y);
+    if (ctx != nullptr) SUNContext_Free(&ctx);
+  }
+};
+
+PlantIntegrator::PlantIntegrator(const TractorPlant& plant, const Signal& soil,
+                                 const IntegratorSettings& settings, const State& x0,
+                                 double valve_voltage_V)
+    : plant_(plant),
+      soil_(soil),
+      settings_(settings),
+      s_(std::make_unique<Sundials>()),
+      x_(x0),
+      valve_voltage_V_(valve_voltage_V) {
+  if (!(settings_.tick_s > 0.0)) throw std::runtime_error("integrator tick must be > 0 s");
+  check(SUNContext_Create(nullptr, &s_->ctx) == 0, "SUNContext_Create");
+  s_->y = N_VNew_Serial(kNumStates, s_->ctx);
+  s_->abstol = N_VNew_Serial(kNumStates, s_->ctx);
+  check(s_->y != nullptr && s_->abstol != nullptr, "N_VNew_Serial");
+  for (int i = 0; i < kNumStates; ++i) {
+    NV_Ith_S(s_->y, i) = x0[i];
+    NV_Ith_S(s_->abstol, i) = settings_.absolute_tolerance[static_cast<std::size_t>(i)];
+  }
+  s_->cvode = CVodeCreate(CV_BDF, s_->ctx);
+  check(s_->cvode != nullptr, "CVodeCreate");
+  check(CVodeInit(s_->cvode, rhs_trampoline, 0.0, s_->y) == CV_SUCCESS, "CVodeInit");
+  check(CVodeSVtolerances(s_->cvode, settings_.relative_tolerance, s_->abstol) == CV_SUCCESS,
+        "CVodeSVtolerances");
+  check(CVodeSetUserData(s_->cvode, this) == CV_SUCCESS, "CVodeSetUserData");
+  s_->a = SUNDenseMatrix(kNumStates, kNumStates, s_->ctx);
+  s_->ls = SUNLinSol_Dense(s_->y, s_->a, s_->ctx);
+  check(s_->a != nullptr && s_->ls != nullptr, "dense matrix / linear solver");
+  check(CVodeSetLinearSolver(s_->cvode, s_->ls, s_->a) == CV_SUCCESS, "CVodeSetLinearSolver");
+  check(CVodeSetMaxNumSteps(s_->cvode, settings_.max_internal_steps_per_tick) == CV_SUCCESS,
+        "CVodeSetMaxNumSteps");
+  check(CVodeSetMaxOrd(s_->cvode, settings_.max_order) == CV_SUCCESS, "CVodeSetMaxOrd");
+  // Silence CVODE's own stderr messages: failures are returned as StepStatus and counted.
+  check(CVodeSetErrFile(s_->cvode, nullptr) == CV_SUCCESS, "CVodeSetErrFile");
+}
+
+PlantIntegrator::~PlantIntegrator() = default;
+
+double PlantIntegrator::soil_k_N_per_m2() const noexcept { return soil_.value(time_s()); }
+
+PlantOutputs PlantIntegrator::outputs() const noexcept {
+  return plant_.outputs(x_, PlantInputs{valve_voltage_V_, soil_k_N_per_m2()});
+}
+
+int PlantIntegrator::rhs(double t, const double* y, double* ydot) const noexcept {
+  const Eigen::Map<const State> x(y);
+  State dx;
+  plant_.derivatives(x, PlantInputs{valve_voltage_V_, soil_.value(t)}, dx);
+  if (!dx.allFinite()) return 1;  // recoverable: CVODE retries with a smaller step
+  Eigen::Map<State> out(ydot);
+  out = dx;
+  return 0;
+}
+
+void PlantIntegrator::set_valve_voltage(double voltage_V) noexcept {
+  const auto& valve = plant_.valve();
+  const bool changed = settings_.reinit_on_every_valve_change
+                           ? valve.ratio(voltage_V) != valve.ratio(valve_voltage_V_)
+                           : valve.branch(voltage_V) != valve.branch(valve_voltage_V_);
+  reinit_pending_ = reinit_pending_ || changed;
+  valve_voltage_V_ = voltage_V;
+}
+
+void PlantIntegrator::reinit(double t) noexcept {
+  for (int i = 0; i < kNumStates; ++i) NV_Ith_S(s_->y, i) = x_[i];
+  CVodeReInit(s_->cvode, t, s_->y);
+  ++reinits_;
+}
+
+void PlantIntegrator::read_counters(WorkCounters& c) const noexcept {
+  long steps = 0, rhs = 0, rhs_ls = 0, jac = 0;
+  CVodeGetNumSteps(s_->cvode, &steps);
+  CVodeGetNumRhsEvals(s_->cvode, &rhs);
+  CVodeGetNumLinRhsEvals(s_->cvode, &rhs_ls);
+  CVodeGetNumJacEvals(s_->cvode, &jac);
+  c.steps = steps;
+  c.rhs_evals = rhs + rhs_ls;
+  c.jacobian_evals = jac;
+  c.reinits = reinits_;
+}
+
+StepStatus PlantIntegrator::step_tick() noexcept {
+  const double t0 = time_s();
+  const double t_end = static_cast<double>(tick_ + 1) * settings_.tick_s;
+  WorkCounters before{}, after{};
+  // CVodeReInit resets CVODE's counters: accumulate across the segments of this tick.
+  WorkCounters work{};
+  StepStatus status = StepStatus::kOk;
+  const std::int64_t reinits_at_start = reinits_;
+  if (reinit_pending_) {
+    reinit(t0);
+    reinit_pending_ = false;
+  }
+  double t = t0;
+  while (t < t_end) {
+    double target = t_end;
+    const double bp = soil_.next_breakpoint(t + kBreakpointSnap_s);
+    const bool split = bp < t_end - kBreakpointSnap_s;
+    if (split) target = bp;
+    read_counters(before);
+    CVodeSetStopTime(s_->cvode, target);
+    sunrealtype t_reached = t;
+    const int flag = CVode(s_->cvode, target, s_->y, &t_reached, CV_NORMAL);
+    read_counters(after);
+    work.steps += after.steps - before.steps;
+    work.rhs_evals += after.rhs_evals - before.rhs_evals;
+    work.jacobian_evals += after.jacobian_evals - before.jacobian_evals;
+    if (flag < 0) {
+      status = flag == CV_TOO_MUCH_WORK ? StepStatus::kTooMuchWork : StepStatus::kSolverFailure;
+      // Restart from the last good state at the tick boundary so the run can go on (and be seen).
+      reinit_pending_ = true;
+      break;
+    }
+    for (int i = 0; i < kNumStates; ++i) x_[i] = NV_Ith_S(s_->y, i);
+    t = target;
+    const bool at_breakpoint = split || std::abs(bp - t_end) <= kBreakpointSnap_s;
+    if (at_breakpoint) {
+      // The input jumps (or kinks) here: restart the multistep history.
+      if (t < t_end) {
+        reinit(t);
+      } else {
+        reinit_pending_ = true;
+      }
+    }
+  }
+  work.reinits = reinits_ - reinits_at_start;
+  last_ = work;
+  total_ += work;
+  ++tick_;
+  return status;
+}
+
+}  // namespace hil::plant

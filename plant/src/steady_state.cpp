@@ -1,0 +1,87 @@
+#include "hil/plant/steady_state.hpp"
+
+#include <cmath>
+#include <functional>
+#include <stdexcept>
+#include <string>
+
+namespace hil::plant {
+namespace {
+
+constexpr int kBisectionIterations = 200;
+
+// Root of a monotonic f on [lo, hi] by bisection; throws with `what` if f does not change sign.
+double bisect(const std::function<double(double)>& f, double lo, double hi, const std::string& what) {
+  double f_lo = f(lo);
+  const double f_hi = f(hi);
+  if (f_lo * f_hi > 0.0) {
+    throw std::runtime_error("operating point: no " + what + " in [" + std::to_string(lo) + ", " +
+                             std::to_string(hi) + "] balances the forces (residuals " +
+                             std::to_string(f_lo) + ", " + std::to_string(f_hi) + ")");
+  }
+  for (int i = 0; i < kBisectionIterations && hi - lo > 1e-14 * (1.0 + std::abs(lo)); ++i) {
+    const double mid = 0.5 * (lo + hi);
+    const double f_mid = f(mid);
+    if ((f_mid > 0.0) == (f_lo > 0.0)) {
+      lo = mid;
+      f_lo = f_mid;
+    } else {
+      hi = mid;
+    }
+  }
+  return 0.5 * (lo + hi);
+}
+
+constexpr double kConeIndexSearchMin_kPa = 10.0;
+constexpr double kConeIndexSearchMax_kPa = 10000.0;
+
+}  // namespace
+
+OperatingState solve_operating_point(const PlantParams& params) {
+  OperatingState s{params, State::Zero(), params.operating_point.slip};
+  const auto& op = params.operating_point;
+  const double draft = op.soil_k_N_per_m2 * op.depth_m * params.soil.plough_width_m;
+  const double vertical = params.soil.vertical_to_horizontal_ratio * draft;
+  const double draft_depth = params.body.draft_depth_fraction * op.depth_m;
+
+  // Net longitudinal force at zero acceleration; it rises with the cone index and with the slip.
+  const auto net_force = [&](const PlantParams& p, double slip) {
+    const TractorPlant plant(p);
+    const auto f = plant.axle_forces(slip, draft, vertical, draft_depth, 0.0);
+    return f.drive_force_N - f.rear_rolling_N - f.front_rolling_N - draft;
+  };
+  if (op.calibrate_cone_index) {
+    s.params.soil.cone_index_kPa = bisect(
+        [&](double ci) {
+          PlantParams p = params;
+          p.soil.cone_index_kPa = ci;
+          return net_force(p, op.slip);
+        },
+        kConeIndexSearchMin_kPa, kConeIndexSearchMax_kPa, "cone index [kPa]");
+  } else {
+    s.slip = bisect([&](double slip) { return net_force(params, slip); }, 0.0,
+                    params.traction.max_slip, "slip");
+  }
+
+  const TractorPlant plant(s.params);
+  const auto f = plant.axle_forces(s.slip, draft, vertical, draft_depth, 0.0);
+  const auto& e = s.params.engine;
+  const double load_torque =
+      f.drive_force_N * e.rolling_radius_m / (e.overall_ratio * e.driveline_efficiency) +
+      e.accessory_torque_Nm;
+  const auto& d = plant.derived();
+  const double omega = bisect([&](double w) { return plant.engine_torque_Nm(w) - load_torque; },
+                              d.peak_torque_rad_s, d.high_idle_rad_s, "engine speed [rad/s]");
+
+  s.x0[kGroundSpeed] = (1.0 - s.slip) * omega * e.rolling_radius_m / e.overall_ratio;
+  s.x0[kEngineSpeed] = omega;
+  s.x0[kStroke] = plant.stroke_for_depth_m(op.depth_m);
+  s.x0[kPistonVelocity] = 0.0;
+  s.x0[kPressure] = plant.hitch_load_N(draft, vertical) / s.params.hydraulics.piston_area_m2;
+  s.x0[kValveRatio] = 0.0;
+  s.x0[kRearDrop] = 0.0;
+  s.x0[kFrontDrop] = 0.0;
+  return s;
+}
+
+}  // namespace hil::plant

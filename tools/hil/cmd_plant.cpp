@@ -1,0 +1,114 @@
+// `hil plant`: the plant alone, open loop, valve voltage constant or from a CSV profile.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <memory>
+#include <optional>
+
+#include "commands.hpp"
+#include "hil/config/plant_config.hpp"
+#include "hil/config/scenario.hpp"
+#include "hil/tools/plant_session.hpp"
+
+namespace hil::cli {
+namespace {
+
+struct PlantOptions {
+  std::string config;
+  std::string scenario;
+  std::optional<double> valve_V;
+  std::string valve_profile;
+  std::optional<double> duration_s;
+  std::string csv;
+  double every_s = 0.01;
+};
+
+double cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+int run_plant(const PlantOptions& o) {
+  const auto cfg = config::load_plant_config(o.config);
+  const auto scenario = config::load_scenario(o.scenario);
+  const double duration = o.duration_s.value_or(scenario.duration_s);
+  tools::PlantSession session(cfg, scenario);
+  auto& integ = session.integrator();
+  const auto& valve = session.operating_state().params.valve;
+
+  std::optional<plant::Signal> profile;
+  if (!o.valve_profile.empty()) {
+    plant::SignalSpec spec;
+    spec.kind = plant::SignalSpec::Kind::kTable;
+    spec.interpolation = plant::SignalSpec::Interpolation::kPrevious;
+    config::read_csv_series(o.valve_profile, "valve_V", spec.table_t_s, spec.table_value);
+    for (double v : spec.table_value) {
+      if (v < valve.min_V || v > valve.max_V) {
+        throw config::ConfigError(o.valve_profile + ": valve_V = " + std::to_string(v) +
+                                  " V is outside [" + std::to_string(valve.min_V) + ", " +
+                                  std::to_string(valve.max_V) + "] V");
+      }
+    }
+    profile.emplace(std::move(spec), duration);
+  }
+  if (o.valve_V && (*o.valve_V < valve.min_V || *o.valve_V > valve.max_V)) {
+    throw config::ConfigError("--valve-voltage " + std::to_string(*o.valve_V) + " V is outside [" +
+                              std::to_string(valve.min_V) + ", " + std::to_string(valve.max_V) + "] V");
+  }
+  const auto voltage_at = [&](double t) {
+    if (profile) return profile->value(t);
+    return o.valve_V.value_or(valve.neutral_V);
+  };
+
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> out(std::fopen(o.csv.c_str(), "w"), &std::fclose);
+  if (!out) throw config::ConfigError(o.csv + ": cannot open for writing");
+  tools::write_plant_header(out.get());
+  const auto every = std::max<std::int64_t>(1, std::llround(o.every_s / integ.settings().tick_s));
+  const std::int64_t n = session.ticks_for(duration);
+  const double cpu0 = cpu_seconds();
+  int failures = 0;
+  for (std::int64_t i = 0; i <= n; ++i) {
+    integ.set_valve_voltage(voltage_at(integ.time_s()));
+    if (i % every == 0) {
+      tools::write_plant_row(out.get(), integ.time_s(), integ.outputs(), integ.valve_voltage_V(),
+                             integ.soil_k_N_per_m2());
+    }
+    if (i == n) break;
+    if (integ.step_tick() != plant::StepStatus::kOk) ++failures;
+  }
+  const double cpu = cpu_seconds() - cpu0;
+  const auto& w = integ.total_work();
+  std::fprintf(stderr,
+               "hil plant: %s, %.3f s simulated in %.3f s CPU (%.0fx real time); CVODE: %lld steps, "
+               "%lld RHS, %lld Jacobians, %lld re-inits; cone index %.1f kPa; wrote %s\n",
+               scenario.name.c_str(), duration, cpu, duration / std::max(cpu, 1e-9),
+               static_cast<long long>(w.steps), static_cast<long long>(w.rhs_evals),
+               static_cast<long long>(w.jacobian_evals), static_cast<long long>(w.reinits),
+               session.operating_state().params.soil.cone_index_kPa, o.csv.c_str());
+  if (failures > 0) {
+    std::fprintf(stderr, "hil plant: %d tick(s) failed to integrate (see CVODE status)\n", failures);
+    return 3;
+  }
+  return 0;
+}
+
+}  // namespace
+
+void add_plant_command(CLI::App& app) {
+  auto o = std::make_shared<PlantOptions>();
+  o->config = (config::default_config_dir() / "plant.toml").string();
+  auto* cmd = app.add_subcommand("plant", "Run the plant alone (open loop) and write a CSV time series");
+  cmd->add_option("--config", o->config, "plant parameter file")->capture_default_str();
+  cmd->add_option("--scenario", o->scenario, "scenario file (config/scenarios/*.toml)")->required();
+  auto* v = cmd->add_option("--valve-voltage", o->valve_V, "constant valve drive voltage [V] (default: neutral)");
+  cmd->add_option("--valve-profile", o->valve_profile, "CSV with columns t_s,valve_V (held between rows)")
+      ->excludes(v);
+  cmd->add_option("--duration", o->duration_s, "simulated time [s] (default: the scenario's)");
+  cmd->add_option("--csv", o->csv, "output CSV file")->required();
+  cmd->add_option("--every", o->every_s, "output sample interval [s]")->capture_default_str();
+  cmd->callback([o] { throw CommandResult(run_plant(*o)); });
+}
+
+}  // namespace hil::cli

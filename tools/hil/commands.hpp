@@ -1,0 +1,15 @@
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace hil::cli {
+
+// Thrown by a subcommand's callback to hand its exit code to main().
+struct CommandResult {
+  int code;
+};
+
+void add_plant_command(CLI::App& app);
+void add_params_command(CLI::App& app);
+
+}  // namespace hil::cli

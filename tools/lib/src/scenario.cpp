@@ -1,0 +1,166 @@
+#include "hil/config/scenario.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+namespace hil::config {
+namespace {
+
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::istringstream s(line);
+  while (std::getline(s, cell, ',')) {
+    const auto b = cell.find_first_not_of(" \t\r");
+    const auto e = cell.find_last_not_of(" \t\r");
+    out.push_back(b == std::string::npos ? "" : cell.substr(b, e - b + 1));
+  }
+  return out;
+}
+
+struct Range {
+  const char* unit;
+  double min, max;
+};
+
+plant::SignalSpec read_signal(TomlReader t, const Range& r, const std::filesystem::path& base_dir,
+                              double duration_s) {
+  using Kind = plant::SignalSpec::Kind;
+  plant::SignalSpec s;
+  const std::string unit = t.string("unit", {r.unit}, std::string("unit of this signal (") + r.unit + ")");
+  (void)unit;
+  const std::string kind =
+      t.string("kind", {"constant", "step", "ramp", "pulse", "table"}, "signal shape");
+  const auto value = [&](const char* key, const char* what) {
+    return t.number(key, r.unit, r.min, r.max, what);
+  };
+  const double time_max = 1e6;
+  if (kind == "constant") {
+    s.kind = Kind::kConstant;
+    s.value = value("value", "constant value");
+  } else if (kind == "step") {
+    s.kind = Kind::kStep;
+    s.initial = value("initial", "value before the step");
+    s.final_value = value("final", "value after the step");
+    s.time_s = t.number("time_s", "s", 0, time_max, "time of the step");
+    s.edge_s = t.number("edge_s", "s", 0, 100, "duration of the edge (0 = true step)");
+  } else if (kind == "ramp") {
+    s.kind = Kind::kRamp;
+    s.initial = value("initial", "value before the ramp");
+    s.final_value = value("final", "value after the ramp");
+    s.start_s = t.number("start_s", "s", 0, time_max, "ramp start");
+    s.end_s = t.number("end_s", "s", 0, time_max, "ramp end");
+    if (s.end_s <= s.start_s) {
+      throw ConfigError(t.where("end_s") + " = " + std::to_string(s.end_s) + " s must be after start_s");
+    }
+  } else if (kind == "pulse") {
+    s.kind = Kind::kPulse;
+    s.base = value("base", "value outside the pulses");
+    s.amplitude = t.number("amplitude", r.unit, -(r.max - r.min), r.max - r.min, "pulse amplitude, added to base");
+    s.period_s = t.number("period_s", "s", 1e-3, time_max, "pulse period");
+    s.duty = t.number("duty", "1", 0.001, 0.999, "fraction of the period the pulse is on");
+    s.phase_delay_s = t.number("phase_delay_s", "s", 0, time_max, "time of the first rising edge");
+    s.edge_s = t.number("edge_s", "s", 0, time_max, "duration of each edge (0 = true step)");
+    if (s.base + s.amplitude < r.min || s.base + s.amplitude > r.max) {
+      throw ConfigError(t.where("amplitude") + ": base + amplitude = " + std::to_string(s.base + s.amplitude) +
+                        " " + r.unit + " is out of range");
+    }
+    const double shortest = std::min(s.duty, 1.0 - s.duty) * s.period_s;
+    if (s.edge_s >= shortest) {
+      throw ConfigError(t.where("edge_s") + " = " + std::to_string(s.edge_s) +
+                        " s must be shorter than the on and off phases (" + std::to_string(shortest) + " s)");
+    }
+  } else {
+    s.kind = Kind::kTable;
+    const std::string file = t.any_string("file", "CSV file, relative to the scenario file");
+    const std::string column = t.any_string("column", "CSV column holding the values");
+    const std::string interp = t.string("interpolation", {"linear", "previous"}, "between table points");
+    s.interpolation = interp == "linear" ? plant::SignalSpec::Interpolation::kLinear
+                                         : plant::SignalSpec::Interpolation::kPrevious;
+    read_csv_series(base_dir / file, column, s.table_t_s, s.table_value);
+    for (std::size_t i = 0; i < s.table_value.size(); ++i) {
+      if (s.table_value[i] < r.min || s.table_value[i] > r.max) {
+        throw ConfigError((base_dir / file).string() + ": row " + std::to_string(i + 1) + ": " + column +
+                          " = " + std::to_string(s.table_value[i]) + " " + r.unit + " is out of range [" +
+                          std::to_string(r.min) + ", " + std::to_string(r.max) + "]");
+      }
+    }
+  }
+  if (t.has("random")) {
+    auto rnd = t.section("random");
+    s.random_std_dev = rnd.number("std_dev", r.unit, 0, r.max - r.min, "standard deviation of the random variation");
+    s.random_spacing_s = rnd.number("spacing_s", "s", 1e-3, 1e4, "time between independent random samples");
+    s.random_seed = static_cast<std::uint64_t>(rnd.integer("seed", 0, std::numeric_limits<std::int64_t>::max(), "random seed"));
+    rnd.finish();
+  }
+  t.finish();
+  (void)duration_s;
+  return s;
+}
+
+}  // namespace
+
+void read_csv_series(const std::filesystem::path& path, const std::string& column,
+                     std::vector<double>& t_s, std::vector<double>& value) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path.string() + ": cannot open");
+  std::string line;
+  if (!std::getline(in, line)) throw ConfigError(path.string() + ": empty file, expected a header");
+  const auto header = split_csv(line);
+  std::size_t it = header.size(), iv = header.size();
+  for (std::size_t i = 0; i < header.size(); ++i) {
+    if (header[i] == "t_s") it = i;
+    if (header[i] == column) iv = i;
+  }
+  if (it == header.size()) throw ConfigError(path.string() + ":1: no column \"t_s\" in the header");
+  if (iv == header.size()) throw ConfigError(path.string() + ":1: no column \"" + column + "\" in the header");
+  t_s.clear();
+  value.clear();
+  int lineno = 1;
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const auto cells = split_csv(line);
+    if (cells.size() != header.size()) {
+      throw ConfigError(path.string() + ":" + std::to_string(lineno) + ": expected " +
+                        std::to_string(header.size()) + " cells, got " + std::to_string(cells.size()));
+    }
+    const auto parse = [&](std::size_t i) {
+      double v = 0.0;
+      const auto& c = cells[i];
+      const auto res = std::from_chars(c.data(), c.data() + c.size(), v);
+      if (res.ec != std::errc() || res.ptr != c.data() + c.size() || !std::isfinite(v)) {
+        throw ConfigError(path.string() + ":" + std::to_string(lineno) + ": " + header[i] + " = \"" + c +
+                          "\" is not a number");
+      }
+      return v;
+    };
+    const double t = parse(it);
+    if (!t_s.empty() && t <= t_s.back()) {
+      throw ConfigError(path.string() + ":" + std::to_string(lineno) + ": t_s = " + cells[it] +
+                        " is not after the previous row");
+    }
+    t_s.push_back(t);
+    value.push_back(parse(iv));
+  }
+  if (t_s.empty()) throw ConfigError(path.string() + ": no data rows");
+}
+
+Scenario load_scenario(const std::filesystem::path& path) {
+  TomlReader root = TomlReader::open(path);
+  Scenario s;
+  s.name = path.stem().string();
+  s.path = path;
+  s.description = root.any_string("description", "what this scenario is");
+  s.duration_s = root.number("duration_s", "s", 1e-3, 1e6, "run duration");
+  const auto dir = path.parent_path();
+  s.soil_k = read_signal(root.section("soil_specific_resistance"), Range{"N/m^2", 0.0, 200000.0}, dir, s.duration_s);
+  s.target_slip = read_signal(root.section("target_slip"), Range{"1", 0.0, 0.9}, dir, s.duration_s);
+  root.finish();
+  return s;
+}
+
+}  // namespace hil::config
