@@ -26,6 +26,7 @@ set(HIL_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 
 add_subdirectory(plant)
 add_subdirectory(ecu)
+add_subdirectory(bridge)
 add_subdirectory(tools)
 
 if(HIL_BUILD_TESTS)

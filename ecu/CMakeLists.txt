@@ -1,1 +1,7 @@
-# Controller library (firmware-style, single precision). Filled by the controller issue.
+# Controller library (firmware-style, single precision, pure: no I/O, no plant dependency).
+add_library(hil_ecu STATIC
+  src/output_stage.cpp
+  src/pid.cpp
+  src/fuzzy_pid.cpp)
+target_include_directories(hil_ecu PUBLIC include)
+target_link_libraries(hil_ecu PRIVATE hil_warnings)

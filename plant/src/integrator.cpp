@@ -6,7 +6,9 @@
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -19,6 +21,16 @@ constexpr double kBreakpointSnap_s = 1e-9;
 int rhs_trampoline(sunrealtype t, N_Vector y, N_Vector ydot, void* user) {
   const auto* self = static_cast<const PlantIntegrator*>(user);
   return self->rhs(t, N_VGetArrayPointer(y), N_VGetArrayPointer(ydot));
+}
+
+// Forward-difference Jacobian into CVODE's dense matrix. CVODE's built-in difference quotient
+// clones an N_Vector (a heap allocation) on every call; this one uses the scratch vectors CVODE
+// hands in, so a tick never allocates.
+int jac_trampoline(sunrealtype t, N_Vector y, N_Vector fy, SUNMatrix jac, void* user, N_Vector tmp1,
+                   N_Vector tmp2, N_Vector /*tmp3*/) {
+  const auto* self = static_cast<const PlantIntegrator*>(user);
+  return self->jacobian(t, N_VGetArrayPointer(y), N_VGetArrayPointer(fy), SM_DATA_D(jac),
+                        N_VGetArrayPointer(tmp1), N_VGetArrayPointer(tmp2));
 }
 
 void check(bool ok, const char* what) {
@@ -81,6 +93,11 @@ PlantIntegrator::PlantIntegrator(const TractorPlant& plant, const Signal& soil,
   s_->ls = SUNLinSol_Dense(s_->y, s_->a, s_->ctx);
   check(s_->a != nullptr && s_->ls != nullptr, "dense matrix / linear solver");
   check(CVodeSetLinearSolver(s_->cvode, s_->ls, s_->a) == CV_SUCCESS, "CVodeSetLinearSolver");
+  check(CVodeSetJacFn(s_->cvode, jac_trampoline) == CV_SUCCESS, "CVodeSetJacFn");
+  for (std::size_t i = 0; i < kNumStates; ++i) {
+    // Typical magnitude of each state: where its absolute tolerance meets the relative one.
+    typical_[static_cast<int>(i)] = settings_.absolute_tolerance[i] / settings_.relative_tolerance;
+  }
   check(CVodeSetMaxNumSteps(s_->cvode, settings_.max_internal_steps_per_tick) == CV_SUCCESS,
         "CVodeSetMaxNumSteps");
   check(CVodeSetMaxOrd(s_->cvode, settings_.max_order) == CV_SUCCESS, "CVodeSetMaxOrd");
@@ -106,6 +123,22 @@ int PlantIntegrator::rhs(double t, const double* y, double* ydot) const noexcept
   return 0;
 }
 
+int PlantIntegrator::jacobian(double t, const double* y, const double* fy, double* jac_col_major,
+                              double* y_work, double* f_work) const noexcept {
+  const double sqrt_eps = std::sqrt(std::numeric_limits<double>::epsilon());
+  for (int i = 0; i < kNumStates; ++i) y_work[i] = y[i];
+  for (int j = 0; j < kNumStates; ++j) {
+    const double inc = sqrt_eps * std::max(std::abs(y[j]), typical_[j]);
+    y_work[j] = y[j] + inc;
+    const int flag = rhs(t, y_work, f_work);
+    ++jacobian_rhs_evals_;
+    y_work[j] = y[j];
+    if (flag != 0) return flag;
+    for (int i = 0; i < kNumStates; ++i) jac_col_major[j * kNumStates + i] = (f_work[i] - fy[i]) / inc;
+  }
+  return 0;
+}
+
 void PlantIntegrator::set_valve_voltage(double voltage_V) noexcept {
   const auto& valve = plant_.valve();
   const bool changed = settings_.reinit_on_every_valve_change
@@ -122,13 +155,12 @@ void PlantIntegrator::reinit(double t) noexcept {
 }
 
 void PlantIntegrator::read_counters(WorkCounters& c) const noexcept {
-  long steps = 0, rhs = 0, rhs_ls = 0, jac = 0;
+  long steps = 0, rhs = 0, jac = 0;
   CVodeGetNumSteps(s_->cvode, &steps);
   CVodeGetNumRhsEvals(s_->cvode, &rhs);
-  CVodeGetNumLinRhsEvals(s_->cvode, &rhs_ls);
   CVodeGetNumJacEvals(s_->cvode, &jac);
   c.steps = steps;
-  c.rhs_evals = rhs + rhs_ls;
+  c.rhs_evals = rhs + jacobian_rhs_evals_;
   c.jacobian_evals = jac;
   c.reinits = reinits_;
 }

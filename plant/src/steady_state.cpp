@@ -34,6 +34,7 @@ double bisect(const std::function<double(double)>& f, double lo, double hi, cons
 
 constexpr double kConeIndexSearchMin_kPa = 10.0;
 constexpr double kConeIndexSearchMax_kPa = 10000.0;
+constexpr double kSlipScanStep = 0.005;
 
 }  // namespace
 
@@ -59,8 +60,22 @@ OperatingState solve_operating_point(const PlantParams& params) {
         },
         kConeIndexSearchMin_kPa, kConeIndexSearchMax_kPa, "cone index [kPa]");
   } else {
-    s.slip = bisect([&](double slip) { return net_force(params, slip); }, 0.0,
-                    params.traction.max_slip, "slip");
+    // The net force rises with slip up to the tyre's peak and falls after it: bracket the first
+    // root below the peak by a scan, then bisect.
+    const auto f = [&](double slip) { return net_force(params, slip); };
+    double hi = 0.0;
+    for (double sl = kSlipScanStep; sl <= params.traction.max_slip; sl += kSlipScanStep) {
+      if (f(sl) > 0.0) {
+        hi = sl;
+        break;
+      }
+    }
+    if (hi == 0.0) {
+      throw std::runtime_error(
+          "operating point: the drive wheels cannot pull the draft at any slip (cone index " +
+          std::to_string(params.soil.cone_index_kPa) + " kPa): softer soil needs less draft");
+    }
+    s.slip = bisect(f, hi - kSlipScanStep, hi, "slip");
   }
 
   const TractorPlant plant(s.params);
@@ -76,8 +91,16 @@ OperatingState solve_operating_point(const PlantParams& params) {
   s.x0[kGroundSpeed] = (1.0 - s.slip) * omega * e.rolling_radius_m / e.overall_ratio;
   s.x0[kEngineSpeed] = omega;
   s.x0[kStroke] = plant.stroke_for_depth_m(op.depth_m);
-  s.x0[kPistonVelocity] = 0.0;
-  s.x0[kPressure] = plant.hitch_load_N(draft, vertical) / s.params.hydraulics.piston_area_m2;
+  // With the valve closed the cylinder leaks: the quasi-steady state is a slow sink at
+  // v_L = -C_tL p_L / A_L, held by p_L A_L = F_ext + c_L v_L. Solved together in closed form; with
+  // no leakage this is v_L = 0, p_L = F_ext / A_L.
+  const auto& hy = s.params.hydraulics;
+  const double area = hy.piston_area_m2;
+  const double c_l = d.cylinder_damping_Ns_per_m;
+  const double p_l = plant.hitch_load_N(draft, vertical) / area /
+                     (1.0 + c_l * hy.leakage_m3_per_s_Pa / (area * area));
+  s.x0[kPistonVelocity] = -hy.leakage_m3_per_s_Pa * p_l / area;
+  s.x0[kPressure] = p_l;
   s.x0[kValveRatio] = 0.0;
   s.x0[kRearDrop] = 0.0;
   s.x0[kFrontDrop] = 0.0;

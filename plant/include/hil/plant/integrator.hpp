@@ -72,6 +72,9 @@ class PlantIntegrator {
 
   // Called by the CVODE right-hand side trampoline.
   int rhs(double t, const double* y, double* ydot) const noexcept;
+  // Called by the CVODE Jacobian trampoline: forward differences, column-major output.
+  int jacobian(double t, const double* y, const double* fy, double* jac_col_major, double* y_work,
+               double* f_work) const noexcept;
 
  private:
   void reinit(double t) noexcept;
@@ -88,6 +91,8 @@ class PlantIntegrator {
   bool reinit_pending_ = false;
   WorkCounters last_{}, total_{};
   std::int64_t reinits_ = 0;
+  State typical_;
+  mutable std::int64_t jacobian_rhs_evals_ = 0;  // not reset by CVodeReInit, unlike CVODE's own
 };
 
 }  // namespace hil::plant

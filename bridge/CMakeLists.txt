@@ -1,0 +1,1 @@
+# CAN database codec and transports (CAN issue).

@@ -1,0 +1,1 @@
+# ECU controller tests.
