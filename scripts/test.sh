@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# The whole test suite: set up and build, then
+#   1. unit + integration tests (ctest labels unit, integration) on the host,
+#   2. the same unit tests in an AddressSanitizer + UBSan build,
+#   3. the hil tests (real SocketCAN on vcan0): on the host if it has vcan0, else inside the CAN
+#      guest (../shared/tools/canvm), else reported as SKIPPED.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+source "$ROOT/scripts/setup.sh"
+JOBS="$(nproc)"
+
+log "unit and integration tests"
+ctest --test-dir "$BUILD_DIR" -L 'unit|integration' --output-on-failure -j "$JOBS"
+
+log "sanitizer build (address + undefined) and its unit tests"
+ASAN_DIR="$ROOT/build-asan"
+cmake -S "$ROOT" -B "$ASAN_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DHIL_SANITIZE=ON \
+  -DHIL_WERROR="${HIL_WERROR:-$([ "${CI:-}" = true ] && echo ON || echo OFF)}" \
+  -DPython3_EXECUTABLE=/usr/bin/python3 >/dev/null
+cmake --build "$ASAN_DIR" -j "$JOBS"
+ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+  ctest --test-dir "$ASAN_DIR" -L unit --output-on-failure -j "$JOBS"
+
+CANVM="$ROOT/../shared/tools/canvm/run-in-can-vm.sh"
+if ip link show vcan0 >/dev/null 2>&1; then
+  log "hil tests on this host's vcan0"
+  ctest --test-dir "$BUILD_DIR" -L hil --output-on-failure
+elif [ -x "$CANVM" ] && [ "$(id -u)" = 0 ]; then
+  log "hil tests inside the CAN guest ($CANVM)"
+  (cd "$ROOT" && "$CANVM" ctest --test-dir "$BUILD_DIR" -L hil --output-on-failure)
+else
+  log "hil tests SKIPPED: no vcan0 here and no CAN guest runner (as root) at $CANVM"
+  log "  to run them: sudo modprobe vcan; sudo ip link add dev vcan0 type vcan; sudo ip link set up vcan0"
+fi
+log "all test stages passed"
