@@ -2,6 +2,8 @@
 add_library(hil_ecu STATIC
   src/output_stage.cpp
   src/pid.cpp
-  src/fuzzy_pid.cpp)
+  src/fuzzy_pid.cpp
+  src/smc.cpp
+  src/valve_map.cpp)
 target_include_directories(hil_ecu PUBLIC include)
 target_link_libraries(hil_ecu PRIVATE hil_warnings)

@@ -24,7 +24,8 @@ struct CommandRange {
 inline CommandRange command_range(float output_limit_V, const ValveOutputStage& s) noexcept {
   const float up = s.max_V - s.lift_open_V;
   const float down = s.min_V - s.lower_open_V;
-  return {down > -output_limit_V ? down : -output_limit_V, up < output_limit_V ? up : output_limit_V};
+  return {down > -output_limit_V ? down : -output_limit_V,
+          up < output_limit_V ? up : output_limit_V};
 }
 
 // Configuration checks (construction time only: they allocate the message and throw).
@@ -48,7 +49,9 @@ inline void require_valid_stage(const char* who, const ValveOutputStage& s) {
   for (const float v : values) {
     if (!std::isfinite(v)) fail(who, "output stage voltages must be finite", v);
   }
-  if (!(s.min_V < s.lower_open_V)) fail(who, "stage.lower_open_V must be > stage.min_V", s.lower_open_V);
+  if (!(s.min_V < s.lower_open_V)) {
+    fail(who, "stage.lower_open_V must be > stage.min_V", s.lower_open_V);
+  }
   if (!(s.lower_open_V <= s.neutral_V)) {
     fail(who, "stage.neutral_V must be >= stage.lower_open_V", s.neutral_V);
   }

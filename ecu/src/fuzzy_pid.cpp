@@ -54,12 +54,13 @@ FuzzyPidController::FuzzyPidController(const FuzzyPidParams& params)
   u_min_V_ = r.min_V;
   u_max_V_ = r.max_V;
 
-  const float half = params_.output_half_range;
-  const float step = 2.0f * half / static_cast<float>(kCentroidGridPoints - 1);
+  // y_k = half·(k − mid)/mid: exactly mirror-symmetric about 0, exact end points.
+  static_assert(kCentroidGridPoints % 2 == 1, "the grid needs a centre point");
+  constexpr int kMid = static_cast<int>(kCentroidGridPoints / 2);
   for (std::size_t k = 0; k < kCentroidGridPoints; ++k) {
-    grid_y_[k] = -half + step * static_cast<float>(k);
+    grid_y_[k] = params_.output_half_range * static_cast<float>(static_cast<int>(k) - kMid) /
+                 static_cast<float>(kMid);
   }
-  grid_y_[kCentroidGridPoints - 1] = half;  // exact end point despite rounding
   for (std::size_t s = 0; s < kFuzzyTermCount; ++s) {
     for (std::size_t k = 0; k < kCentroidGridPoints; ++k) {
       output_mu_[s][k] = output_membership(term_at(s), grid_y_[k]);
@@ -72,6 +73,8 @@ void FuzzyPidController::reset() noexcept {
   u_prev_V_ = 0.0f;
   e_prev_ = 0.0f;
   e_prev2_ = 0.0f;
+  slip_prev_ = 0.0f;
+  slip_prev2_ = 0.0f;
   has_previous_ = false;
   telemetry_ = ControllerTelemetry{};
   telemetry_.kp = params_.kp0;
@@ -148,6 +151,8 @@ float FuzzyPidController::update(const SensorSignals& in, float target_slip) noe
   if (!has_previous_) {
     e_prev_ = e;
     e_prev2_ = e;
+    slip_prev_ = in.slip;
+    slip_prev2_ = in.slip;
   }
 
   const float ec = (e - e_prev_) * inv_period_per_s_;
@@ -156,13 +161,19 @@ float FuzzyPidController::update(const SensorSignals& in, float target_slip) noe
   const float ki = max_of(0.0f, params_.ki0 + params_.q_i * g.delta_ki);
   const float kd = max_of(0.0f, params_.kd0 + params_.q_d * g.delta_kd);
 
+  // e = slip − target, so with a constant target both second differences are equal.
+  const float second_difference = params_.derivative_on_measurement
+                                      ? in.slip - 2.0f * slip_prev_ + slip_prev2_
+                                      : e - 2.0f * e_prev_ + e_prev2_;
   const float du_V = kp * (e - e_prev_) + ki * params_.period_s * e +
-                     kd * inv_period_per_s_ * (e - 2.0f * e_prev_ + e_prev2_);
+                     kd * inv_period_per_s_ * second_difference;
   const float u_V = detail::clamp(u_prev_V_ + du_V, u_min_V_, u_max_V_);
 
   u_prev_V_ = u_V;
   e_prev2_ = e_prev_;
   e_prev_ = e;
+  slip_prev2_ = slip_prev_;
+  slip_prev_ = in.slip;
   has_previous_ = true;
 
   telemetry_.error = e;

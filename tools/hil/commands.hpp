@@ -11,5 +11,7 @@ struct CommandResult {
 
 void add_plant_command(CLI::App& app);
 void add_params_command(CLI::App& app);
+void add_offline_command(CLI::App& app);
+void add_paper_command(CLI::App& app);
 
 }  // namespace hil::cli

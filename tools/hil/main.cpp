@@ -11,6 +11,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   hil::cli::add_plant_command(app);
   hil::cli::add_params_command(app);
+  hil::cli::add_offline_command(app);
+  hil::cli::add_paper_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

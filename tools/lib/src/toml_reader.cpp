@@ -61,6 +61,15 @@ std::string TomlReader::where(const std::string& key) const {
 
 bool TomlReader::has(const std::string& key) const { return table_->contains(key); }
 
+std::vector<std::string> TomlReader::keys() const {
+  std::vector<std::pair<toml::source_position, std::string>> k;
+  for (const auto& [key, node] : *table_) k.emplace_back(node.source().begin, std::string(key.str()));
+  std::sort(k.begin(), k.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<std::string> out;
+  for (auto& e : k) out.push_back(std::move(e.second));
+  return out;
+}
+
 const void* TomlReader::node(const std::string& key) const {
   const toml::node* n = table_->get(key);
   if (n == nullptr) throw ConfigError(where(key) + ": missing key");

@@ -6,6 +6,7 @@
 //   (ΔKp, ΔKi, ΔKd) = infer(E, EC)       Mamdani min–max over the 49 rules, centroid
 //   Kp = max(0, kp0 + q_p·ΔKp),  Ki = max(0, ki0 + q_i·ΔKi),  Kd = max(0, kd0 + q_d·ΔKd)
 //   Δu = Kp·(e_k − e_k−1) + Ki·Ts·e_k + (Kd/Ts)·(e_k − 2·e_k−1 + e_k−2)      (velocity form)
+//        (optionally slip instead of e in the last term: derivative_on_measurement)
 //   u  = clamp(u_prev + Δu, command range),  valve_V = output stage(u)
 // On the first samples after construction or reset() e_k−1 = e_k−2 = e_k, and u_prev = 0: the
 // controller starts bumplessly at u = 0, so the error present at start is acted on only through
@@ -104,6 +105,12 @@ struct FuzzyPidParams {
   float q_d = 0.3f;        // V·s/slip per unit ΔKd (>= 0; not given by the paper)
   float period_s = 0.01f;        // s, control period Ts (> 0)
   float output_limit_V = 2.0f;   // V beyond the dead band, |u| limit (> 0)
+  // false: the D increment uses the error, (Kd/Ts)·(e_k − 2e_k−1 + e_k−2), as specified.
+  // true: it uses the measured slip instead (target changes do not reach the D term). With the
+  // clamped accumulator, a target step otherwise gives a D doublet whose first half is clipped
+  // and whose second half drives the valve to the opposite limit (test/ecu/fuzzy_pid_test.cpp,
+  // TargetStepDoubletWithDerivativeOnErrorAndNotOnMeasurement).
+  bool derivative_on_measurement = false;
   ValveOutputStage stage{};
 };
 
@@ -152,6 +159,8 @@ class FuzzyPidController final : public SlipController {
   float u_prev_V_ = 0.0f;
   float e_prev_ = 0.0f;   // e_k−1
   float e_prev2_ = 0.0f;  // e_k−2
+  float slip_prev_ = 0.0f;   // slip_k−1 (derivative on measurement)
+  float slip_prev2_ = 0.0f;  // slip_k−2
   bool has_previous_ = false;
   std::uint32_t non_finite_inputs_ = 0;
   ControllerTelemetry telemetry_{};

@@ -42,6 +42,8 @@ class TomlReader {
   // A sub-table [name]; missing -> error (or, for optional_section, an empty optional).
   TomlReader section(const std::string& name);
   bool has(const std::string& key) const;
+  // Keys of this table in file order (for tables of named entries).
+  std::vector<std::string> keys() const;
 
   double number(const std::string& key, const std::string& unit, double min, double max,
                 const std::string& description);

@@ -1,0 +1,296 @@
+#include "hil/bridge/socket_can_bus.hpp"
+
+#include <linux/can.h>
+#include <linux/can/error.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <net/if_arp.h>
+#include <poll.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <sys/uio.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+
+namespace hil::bridge {
+namespace {
+
+constexpr std::int64_t kNsPerS = 1'000'000'000;
+// Error frames, extended or RTR frames skipped within one receive() before it gives up.
+constexpr int kMaxSkippedFramesPerReceive = 64;
+
+std::string errno_text(int err) { return std::strerror(err); }
+
+[[noreturn]] void fail(const std::string& interface_name, const std::string& what, int err) {
+  std::string msg = "SocketCAN '" + interface_name + "': " + what;
+  if (err != 0) msg += " (" + errno_text(err) + ")";
+  throw std::runtime_error(msg);
+}
+
+void set_option(int fd, int level, int option, const void* value, socklen_t size,
+                const std::string& interface_name, const char* option_name) {
+  if (::setsockopt(fd, level, option, value, size) != 0) {
+    const int err = errno;
+    fail(interface_name, std::string("setsockopt(") + option_name + ") failed", err);
+  }
+}
+
+std::int64_t monotonic_ns() noexcept {
+  timespec ts{};
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * kNsPerS + ts.tv_nsec;
+}
+
+}  // namespace
+
+SocketCanBus::SocketCanBus(const std::string& interface_name, const SocketCanOptions& options)
+    : interface_name_(interface_name) {
+  if (interface_name.empty() || interface_name.size() >= IFNAMSIZ) {
+    throw std::runtime_error("SocketCAN: interface name '" + interface_name +
+                             "' is empty or longer than " + std::to_string(IFNAMSIZ - 1) +
+                             " characters");
+  }
+  for (const std::uint32_t id : options.filter_ids) {
+    if (id > kMaxStandardId) {
+      throw std::invalid_argument("SocketCAN '" + interface_name + "': filter id " +
+                                  std::to_string(id) + " is not an 11-bit identifier");
+    }
+  }
+
+  fd_ = ::socket(PF_CAN, SOCK_RAW | SOCK_NONBLOCK | SOCK_CLOEXEC, CAN_RAW);
+  if (fd_ < 0) {
+    const int err = errno;
+    if (err == EAFNOSUPPORT || err == EPROTONOSUPPORT) {
+      fail(interface_name,
+           std::string("this kernel has no SocketCAN: socket(PF_CAN, SOCK_RAW, CAN_RAW) "
+                       "failed. Load the modules (modprobe can-raw) or use a kernel built "
+                       "with CONFIG_CAN; then, ") + kSetupHint,
+           err);
+    }
+    fail(interface_name, "socket(PF_CAN, SOCK_RAW, CAN_RAW) failed", err);
+  }
+
+  try {
+    ifreq ifr{};
+    std::memcpy(ifr.ifr_name, interface_name.c_str(), interface_name.size() + 1);
+    if (::ioctl(fd_, SIOCGIFINDEX, &ifr) != 0) {
+      const int err = errno;
+      if (err == ENODEV) {
+        fail(interface_name, std::string("no such network interface; ") + kSetupHint, err);
+      }
+      fail(interface_name, "ioctl(SIOCGIFINDEX) failed", err);
+    }
+    ifindex_ = ifr.ifr_ifindex;
+    if (::ioctl(fd_, SIOCGIFHWADDR, &ifr) != 0) {
+      const int err = errno;
+      fail(interface_name, "ioctl(SIOCGIFHWADDR) failed", err);
+    }
+    if (ifr.ifr_hwaddr.sa_family != ARPHRD_CAN) {
+      fail(interface_name,
+           "is not a CAN interface (link type " + std::to_string(ifr.ifr_hwaddr.sa_family) +
+               "); " + kSetupHint,
+           0);
+    }
+
+    // Receive filters. Mask includes EFF and RTR flags: only standard data frames match.
+    if (!options.filter_ids.empty()) {
+      std::vector<can_filter> filters;
+      filters.reserve(options.filter_ids.size());
+      for (const std::uint32_t id : options.filter_ids) {
+        filters.push_back(can_filter{id, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG});
+      }
+      set_option(fd_, SOL_CAN_RAW, CAN_RAW_FILTER, filters.data(),
+                 static_cast<socklen_t>(filters.size() * sizeof(can_filter)), interface_name,
+                 "CAN_RAW_FILTER");
+    }
+    const can_err_mask_t err_mask = CAN_ERR_MASK;
+    set_option(fd_, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask, interface_name,
+               "CAN_RAW_ERR_FILTER");
+    const int own = options.receive_own_frames ? 1 : 0;
+    set_option(fd_, SOL_CAN_RAW, CAN_RAW_RECV_OWN_MSGS, &own, sizeof own, interface_name,
+               "CAN_RAW_RECV_OWN_MSGS");
+    const int on = 1;
+    set_option(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on, interface_name,
+               "SO_TIMESTAMPNS");
+    set_option(fd_, SOL_SOCKET, SO_RXQ_OVFL, &on, sizeof on, interface_name, "SO_RXQ_OVFL");
+    if (options.receive_buffer_bytes > 0) {
+      set_option(fd_, SOL_SOCKET, SO_RCVBUF, &options.receive_buffer_bytes,
+                 sizeof options.receive_buffer_bytes, interface_name, "SO_RCVBUF");
+    }
+
+    sockaddr_can addr{};
+    addr.can_family = AF_CAN;
+    addr.can_ifindex = ifindex_;
+    if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
+      const int err = errno;
+      fail(interface_name, "bind() failed", err);
+    }
+  } catch (...) {
+    close_fd();
+    throw;
+  }
+}
+
+SocketCanBus::~SocketCanBus() { close_fd(); }
+
+void SocketCanBus::close_fd() noexcept {
+  if (fd_ >= 0) {
+    // close() is not retried on EINTR: on Linux the descriptor is released regardless.
+    static_cast<void>(::close(fd_));
+    fd_ = -1;
+  }
+}
+
+BusStatus SocketCanBus::count_failure(int err) noexcept {
+  counters_.last_errno = err;
+  switch (err) {
+    case ENOBUFS:
+    case EAGAIN:
+      ++counters_.tx_dropped;
+      return BusStatus::kTxDropped;
+    case ENETDOWN:
+      ++counters_.interface_down;
+      return BusStatus::kInterfaceDown;
+    default:
+      ++counters_.errors;
+      return BusStatus::kError;
+  }
+}
+
+BusStatus SocketCanBus::send(const CanFrame& frame) noexcept {
+  if (!is_valid(frame)) return BusStatus::kInvalidFrame;
+  can_frame cf{};
+  cf.can_id = frame.id;
+  cf.len = frame.dlc;
+  std::memcpy(cf.data, frame.data, frame.dlc);
+  for (;;) {
+    const ssize_t n = ::write(fd_, &cf, CAN_MTU);
+    if (n == static_cast<ssize_t>(CAN_MTU)) {
+      ++counters_.tx_frames;
+      return BusStatus::kOk;
+    }
+    if (n >= 0) {  // a short write of a CAN_RAW frame should not happen
+      counters_.last_errno = EIO;
+      ++counters_.errors;
+      return BusStatus::kError;
+    }
+    const int err = errno;
+    if (err == EINTR) continue;
+    return count_failure(err);
+  }
+}
+
+BusStatus SocketCanBus::receive(CanFrame& frame, RxTimestamp& timestamp) noexcept {
+  for (int skipped = 0; skipped < kMaxSkippedFramesPerReceive;) {
+    can_frame cf{};
+    iovec iov{&cf, sizeof cf};
+    alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec)) + CMSG_SPACE(sizeof(std::uint32_t))];
+    msghdr msg{};
+    msg.msg_iov = &iov;
+    msg.msg_iovlen = 1;
+    msg.msg_control = control;
+    msg.msg_controllen = sizeof control;
+
+    const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT);
+    if (n < 0) {
+      const int err = errno;
+      if (err == EINTR) continue;
+      if (err == EAGAIN || err == EWOULDBLOCK) return BusStatus::kNoData;
+      if (err == ENETDOWN) {
+        counters_.last_errno = err;
+        ++counters_.interface_down;
+        return BusStatus::kInterfaceDown;
+      }
+      counters_.last_errno = err;
+      ++counters_.errors;
+      return BusStatus::kError;
+    }
+
+    std::int64_t stamp_ns = 0;
+    for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c)) {
+      if (c->cmsg_level != SOL_SOCKET) continue;
+      if (c->cmsg_type == SCM_TIMESTAMPNS && c->cmsg_len >= CMSG_LEN(sizeof(timespec))) {
+        timespec ts{};
+        std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+        stamp_ns = static_cast<std::int64_t>(ts.tv_sec) * kNsPerS + ts.tv_nsec;
+      } else if (c->cmsg_type == SO_RXQ_OVFL && c->cmsg_len >= CMSG_LEN(sizeof(std::uint32_t))) {
+        std::uint32_t total = 0;
+        std::memcpy(&total, CMSG_DATA(c), sizeof total);
+        counters_.rx_overflow_drops += static_cast<std::uint32_t>(total - last_overflow_count_);
+        last_overflow_count_ = total;
+      }
+    }
+
+    if (n != static_cast<ssize_t>(CAN_MTU) || (msg.msg_flags & MSG_TRUNC) != 0 ||
+        cf.len > CAN_MAX_DLEN) {
+      ++counters_.rx_ignored;  // not a Classical CAN frame (CAN FD is not enabled)
+      ++skipped;
+      continue;
+    }
+    if ((cf.can_id & CAN_ERR_FLAG) != 0) {
+      ++counters_.rx_error_frames;
+      ++skipped;
+      continue;
+    }
+    if ((cf.can_id & (CAN_EFF_FLAG | CAN_RTR_FLAG)) != 0) {
+      ++counters_.rx_ignored;
+      ++skipped;
+      continue;
+    }
+
+    frame.id = cf.can_id & CAN_SFF_MASK;
+    frame.dlc = cf.len;
+    std::memset(frame.data, 0, sizeof frame.data);
+    std::memcpy(frame.data, cf.data, cf.len);
+    timestamp.ns = stamp_ns;
+    ++counters_.rx_frames;
+    return BusStatus::kOk;
+  }
+  return BusStatus::kNoData;  // only skipped frames so far; wait() reports if more are pending
+}
+
+bool SocketCanBus::wait(std::chrono::nanoseconds timeout) noexcept {
+  const std::int64_t timeout_ns = timeout.count() > 0 ? timeout.count() : 0;
+  const std::int64_t deadline_ns = monotonic_ns() + timeout_ns;
+  std::int64_t remaining_ns = timeout_ns;
+  for (;;) {
+    pollfd pfd{fd_, POLLIN, 0};
+    const timespec ts{static_cast<time_t>(remaining_ns / kNsPerS),
+                      static_cast<long>(remaining_ns % kNsPerS)};
+    const int r = ::ppoll(&pfd, 1, &ts, nullptr);
+    if (r > 0) return true;  // POLLIN, or POLLERR/POLLHUP that receive() will report
+    if (r == 0) return false;
+    const int err = errno;
+    if (err != EINTR) {
+      counters_.last_errno = err;
+      ++counters_.errors;
+      return false;
+    }
+    remaining_ns = deadline_ns - monotonic_ns();
+    if (remaining_ns <= 0) return false;
+  }
+}
+
+bool SocketCanBus::interface_up() const noexcept {
+  ifreq ifr{};
+  std::memcpy(ifr.ifr_name, interface_name_.c_str(), interface_name_.size() + 1);
+  if (::ioctl(fd_, SIOCGIFFLAGS, &ifr) != 0) return false;
+  return (ifr.ifr_flags & IFF_UP) != 0;
+}
+
+bool SocketCanBus::is_available(const std::string& interface_name, std::string* reason) {
+  try {
+    SocketCanBus probe(interface_name);
+    return true;
+  } catch (const std::exception& e) {
+    if (reason != nullptr) *reason = e.what();
+    return false;
+  }
+}
+
+}  // namespace hil::bridge

@@ -1,0 +1,24 @@
+// The paper's eq. (17) as the ECU firmware holds it: the drive voltage U that makes the
+// proportional lift/lower valve pass a wanted flow ratio R = Q / sqrt(2 dp / rho) (Q in L/min).
+// Single precision, real-time safe.
+#pragma once
+
+namespace hil::ecu {
+
+struct ValveCalibration {
+  float lift_open_V;           // 3.87
+  float lift_second_offset_V;  // 4.27
+  float lift_gain_per_V;       // 0.475
+  float lift_break_ratio;      // 0.312
+  float lower_open_V;          // 1.73
+  float lower_second_offset_V; // 1.27
+  float lower_gain_per_V;      // 0.48
+  float lower_break_ratio;     // 0.304
+  float min_V, max_V, neutral_V;
+};
+
+// Signed ratio: > 0 lift (U above lift_open_V), < 0 lower (U below lower_open_V), 0 -> neutral_V.
+// Ratios beyond the valve's reach give the end voltage (min_V / max_V).
+float valve_voltage_for_ratio(float ratio, const ValveCalibration& cal) noexcept;
+
+}  // namespace hil::ecu

@@ -1,0 +1,70 @@
+#include "hil/ecu/smc.hpp"
+
+#include <cmath>
+
+namespace hil::ecu {
+
+float sat(float s, float psi) noexcept {
+  const float x = s / psi;
+  if (x > 1.0f) return 1.0f;
+  if (x < -1.0f) return -1.0f;
+  return x;
+}
+
+SlidingModeController::SlidingModeController(const SmcParams& p) noexcept
+    : p_(p), soil_k_hat_(p.soil_k_initial_N_per_m2) {}
+
+void SlidingModeController::reset() noexcept {
+  soil_k_hat_ = p_.soil_k_initial_N_per_m2;
+  depth_demand_m_ = 0.0f;
+  tel_ = {};
+}
+
+float SlidingModeController::reaching_law(float s) const noexcept {
+  return -p_.epsilon_per_s * sat(s, p_.boundary_layer_psi) - p_.k_per_s * s;
+}
+
+float SlidingModeController::equivalent_control_N(const SensorSignals& in, float r) const noexcept {
+  const auto& k = p_.coeff;
+  // s' = C e' = C slip' (target piecewise constant): the slip rate asked for is r / C.
+  const float k1 = k.k1_per_speed_kg * in.theoretical_speed_mps;
+  return k.k0_N + k1 * (r / p_.sliding_coeff_C) + k.k2_Ns_per_m * in.ground_speed_mps +
+         k.k3 * in.draft_N + k.k4 * in.vertical_force_N + k.k5 * in.drive_force_N +
+         k.k6 * in.rear_axle_load_N + k.k7 * in.front_axle_load_N;
+}
+
+float SlidingModeController::update(const SensorSignals& in, float target) noexcept {
+  const float e = in.slip - target;
+  const float s = p_.sliding_coeff_C * e;
+  const float r = reaching_law(s);
+  const float force_N = equivalent_control_N(in, r);
+
+  // Soil specific resistance seen by the plough (held while it is nearly out of the ground).
+  if (in.depth_m > p_.min_depth_for_soil_estimate_m) {
+    soil_k_hat_ = in.draft_N / (in.depth_m * p_.plough_width_m);
+  }
+  // Force demand -> draft demand -> depth demand.
+  const float draft_demand_N = (force_N - p_.coeff.k0_N) / p_.coeff.hitch_force_per_draft;
+  float depth = draft_demand_N / (soil_k_hat_ * p_.plough_width_m);
+  if (!(depth >= p_.depth_min_m)) depth = p_.depth_min_m;  // also catches NaN
+  if (depth > p_.depth_max_m) depth = p_.depth_max_m;
+  depth_demand_m_ = depth;
+  // Piston position for that depth, relative to where the plough is now (the hitch map's slope).
+  const float stroke_demand_m = in.stroke_m + (in.depth_m - depth) / p_.depth_gain;
+  // Inner position loop -> flow -> flow ratio -> volts (eq. 17).
+  const float q = p_.piston_area_m2 * p_.position_gain_per_s * (stroke_demand_m - in.stroke_m) +
+                  p_.leakage_m3_per_s_Pa * in.pressure_Pa;
+  const float dp = q > 0.0f ? p_.lift_pressure_drop_Pa : in.pressure_Pa - p_.return_pressure_Pa;
+  const float velocity = dp > 0.0f ? std::sqrt(2.0f * dp / p_.oil_density_kg_per_m3) : 0.0f;
+  const float ratio = velocity > 0.0f ? q / (p_.flow_unit_m3s * velocity) : 0.0f;
+  const float u = valve_voltage_for_ratio(ratio, p_.valve);
+
+  tel_.error = e;
+  tel_.sliding_variable = s;
+  tel_.kp = tel_.ki = tel_.kd = 0.0f;
+  tel_.command = force_N;
+  tel_.valve_V = u;
+  return u;
+}
+
+}  // namespace hil::ecu

@@ -1,0 +1,50 @@
+// `hil offline`: one scenario, one controller, plant and ECU in one process; prints the metrics.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+#include "commands.hpp"
+#include "hil/config/ecu_config.hpp"
+#include "hil/tools/closed_loop.hpp"
+#include "hil/tools/report.hpp"
+
+namespace hil::cli {
+
+void add_offline_command(CLI::App& app) {
+  struct Options {
+    std::string plant, ecu, scenario, controller = "smc", csv;
+    bool json = false;
+  };
+  auto o = std::make_shared<Options>();
+  o->plant = (config::default_config_dir() / "plant.toml").string();
+  o->ecu = (config::default_config_dir() / "ecu.toml").string();
+  auto* cmd = app.add_subcommand("offline", "Closed loop, plant and ECU in one process (lockstep, faster than real time)");
+  cmd->add_option("--config", o->plant, "plant parameter file")->capture_default_str();
+  cmd->add_option("--ecu-config", o->ecu, "controller tuning file")->capture_default_str();
+  cmd->add_option("--scenario", o->scenario, "scenario file")->required();
+  cmd->add_option("--controller", o->controller, "smc | fuzzy-pid | pid")
+      ->check(CLI::IsMember(config::controller_names()))
+      ->capture_default_str();
+  cmd->add_option("--csv", o->csv, "write the control-period time series here");
+  cmd->add_flag("--json", o->json, "print the metrics as JSON");
+  cmd->callback([o] {
+    const auto plant_cfg = config::load_plant_config(o->plant);
+    const auto ecu_cfg = config::load_ecu_config(o->ecu);
+    const auto scenario = config::load_scenario(o->scenario);
+    const auto r = tools::run_offline(plant_cfg, ecu_cfg, scenario, o->controller);
+    const auto m = tools::compute_metrics(r.samples, r.soil_edges, r.target_edges, tools::MetricsSettings{});
+    if (!o->csv.empty()) tools::write_run_csv(o->csv, r);
+    if (o->json) {
+      std::printf("%s\n", tools::metrics_json(m, r.controller, r.scenario).c_str());
+    } else {
+      tools::print_metrics_table(stdout, {{r.controller, m}});
+    }
+    std::fprintf(stderr, "hil offline: %s with %s: %.1f s simulated in %.3f s CPU; CVODE %lld steps, %lld RHS\n",
+                 r.scenario.c_str(), r.controller.c_str(), r.simulated_s, r.cpu_s,
+                 static_cast<long long>(r.work.steps), static_cast<long long>(r.work.rhs_evals));
+    throw CommandResult(r.failed_ticks == 0 ? 0 : 3);
+  });
+}
+
+}  // namespace hil::cli

@@ -1,0 +1,79 @@
+// `hil paper`: the main job. The paper's two experiments with every controller, offline; the
+// metrics table beside the paper's values; CSV series and metrics.json for the plots.
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include "commands.hpp"
+#include "hil/config/ecu_config.hpp"
+#include "hil/config/paper_config.hpp"
+#include "hil/tools/closed_loop.hpp"
+#include "hil/tools/report.hpp"
+
+namespace hil::cli {
+
+void add_paper_command(CLI::App& app) {
+  struct Options {
+    std::string paper, plant, ecu, out = "results";
+    double duration_s = 0.0;
+  };
+  auto o = std::make_shared<Options>();
+  o->paper = (config::default_config_dir() / "paper.toml").string();
+  o->plant = (config::default_config_dir() / "plant.toml").string();
+  o->ecu = (config::default_config_dir() / "ecu.toml").string();
+  auto* cmd = app.add_subcommand("paper", "Run the paper's experiments offline with every controller; print Table 1");
+  cmd->add_option("--paper-config", o->paper, "experiments, controllers, paper values")->capture_default_str();
+  cmd->add_option("--config", o->plant, "plant parameter file")->capture_default_str();
+  cmd->add_option("--ecu-config", o->ecu, "controller tuning file")->capture_default_str();
+  cmd->add_option("--out", o->out, "results folder")->capture_default_str();
+  cmd->add_option("--duration", o->duration_s, "override every scenario's duration [s]");
+  cmd->callback([o] {
+    const auto paper = config::load_paper_config(o->paper);
+    const auto plant_cfg = config::load_plant_config(o->plant);
+    const auto ecu_cfg = config::load_ecu_config(o->ecu);
+    std::filesystem::create_directories(o->out);
+    std::ofstream json(std::filesystem::path(o->out) / "metrics.json");
+    json << "[\n";
+    const std::size_t total = paper.experiments.size() * paper.controllers.size();
+    std::size_t done = 0;
+    double cpu_sum = 0.0, sim_sum = 0.0;
+    int failed = 0;
+    bool first_json = true;
+    for (const auto& x : paper.experiments) {
+      auto scenario = config::load_scenario(x.scenario);
+      if (o->duration_s > 0.0) scenario.duration_s = o->duration_s;
+      std::vector<std::pair<std::string, tools::Metrics>> rows;
+      for (const auto& [label, name] : paper.controllers) {
+        ++done;
+        std::fprintf(stderr, "[%zu/%zu] experiment %s (%s), %s ...", done, total, x.key.c_str(),
+                     scenario.name.c_str(), name.c_str());
+        std::fflush(stderr);
+        const auto r = tools::run_offline(plant_cfg, ecu_cfg, scenario, name);
+        const auto m = tools::compute_metrics(r.samples, r.soil_edges, r.target_edges, paper.metrics);
+        std::fprintf(stderr, " %.1f s simulated in %.3f s CPU\n", r.simulated_s, r.cpu_s);
+        cpu_sum += r.cpu_s;
+        sim_sum += r.simulated_s;
+        failed += r.failed_ticks;
+        tools::write_run_csv((std::filesystem::path(o->out) / (x.key + "_" + name + ".csv")).string(), r);
+        json << (first_json ? "" : ",\n") << "  " << tools::metrics_json(m, name, scenario.name);
+        first_json = false;
+        rows.emplace_back("ours: " + name, m);
+      }
+      for (const auto& [label, m] : x.paper) rows.emplace_back("paper: " + label, m);
+      std::printf("\nExperiment (%s): %s — %s, %.0f s\n", x.key.c_str(), x.title.c_str(), scenario.name.c_str(),
+                  scenario.duration_s);
+      tools::print_metrics_table(stdout, rows);
+    }
+    json << "\n]\n";
+    std::printf("\nSpeed: %.3f s CPU per 50 s of closed loop (plant + ECU), %.0fx faster than real time; "
+                "the pure-Python reference plant alone needs about 4 s per 50 s.\n",
+                cpu_sum / sim_sum * 50.0, sim_sum / cpu_sum);
+    std::printf("Series and metrics.json written to %s\n", o->out.c_str());
+    throw CommandResult(failed == 0 ? 0 : 3);
+  });
+}
+
+}  // namespace hil::cli

@@ -1,0 +1,31 @@
+// config/paper.toml: the paper's experiments, the controllers compared, metric settings and the
+// paper's published values.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "hil/tools/metrics.hpp"
+
+namespace hil::config {
+
+struct PaperExperiment {
+  std::string key;       // "a", "b"
+  std::string title;
+  std::string figure;    // file stem of the plot
+  std::filesystem::path scenario;
+  // Paper values per controller label; NaN where the paper gives none.
+  std::map<std::string, tools::Metrics> paper;
+};
+
+struct PaperConfig {
+  tools::MetricsSettings metrics;
+  std::vector<std::pair<std::string, std::string>> controllers;  // (label, controller name)
+  std::vector<PaperExperiment> experiments;
+};
+
+PaperConfig load_paper_config(const std::filesystem::path& path);
+
+}  // namespace hil::config

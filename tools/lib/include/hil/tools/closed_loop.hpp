@@ -1,0 +1,35 @@
+// Offline closed loop: plant and ECU in one process, lockstep, plant tick (1 ms) inside a control
+// period (10 ms), zero-order hold on the valve command. The signals cross between the two through
+// the CAN frame codec on an in-memory bus: the same nodes as the daemons.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "hil/config/ecu_config.hpp"
+#include "hil/config/plant_config.hpp"
+#include "hil/config/scenario.hpp"
+#include "hil/plant/integrator.hpp"
+#include "hil/tools/metrics.hpp"
+
+namespace hil::tools {
+
+struct ClosedLoopResult {
+  std::string controller;
+  std::string scenario;
+  std::vector<RunSample> samples;     // one per control period
+  std::vector<double> soil_edges, target_edges;
+  plant::WorkCounters work;
+  double simulated_s = 0.0;
+  double cpu_s = 0.0;
+  int failed_ticks = 0;
+};
+
+using ProgressFn = std::function<void(double fraction)>;
+
+ClosedLoopResult run_offline(const config::PlantConfig& plant_cfg, const config::EcuConfig& ecu_cfg,
+                             const config::Scenario& scenario, const std::string& controller,
+                             const ProgressFn& progress = {});
+
+}  // namespace hil::tools

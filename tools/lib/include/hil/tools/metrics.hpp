@@ -1,0 +1,61 @@
+// The paper's metrics (Table 1 and the response/overshoot figures), defined in docs/metrics.md.
+// One implementation for every mode (offline, daemons, reports from logs).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "hil/plant/signal.hpp"
+
+namespace hil::tools {
+
+// One control-period sample of a closed-loop run.
+struct RunSample {
+  double t_s;
+  double slip;
+  double target_slip;
+  double depth_m;
+  double stroke_m;
+  double draft_N;
+  double pressure_Pa;
+  double soil_k_N_per_m2;
+  double valve_V;
+};
+
+struct MetricsSettings {
+  double band = 0.01;         // |slip - target| inside which the slip counts as settled
+  double start_s = 0.0;       // samples before this are not evaluated
+};
+
+struct EdgeResult {
+  double t_s;
+  bool target_edge;     // else a soil edge
+  double response_time_s;
+  bool settled;         // false: never stayed inside the band before the next edge / the end
+  double overshoot;     // target edges: beyond the new target in the step's direction (slip units)
+};
+
+struct Metrics {
+  double mad;           // mean |slip - target|
+  double variance;      // variance of (slip - target)
+  double max_dev;       // max |slip - target|
+  double response_time_s;      // mean over edges (NaN without edges)
+  double response_time_max_s;
+  double overshoot;            // mean over target edges (NaN without target edges)
+  double overshoot_max;
+  double depth_cm_min, depth_cm_max;
+  double stroke_cm_min, stroke_cm_max;
+  double draft_N_min, draft_N_max;
+  std::vector<EdgeResult> edges;
+};
+
+// Times where the signal starts to change (steps and the first corner of ramps) in (0, end].
+std::vector<double> signal_edges(const plant::Signal& s, double end_s);
+
+Metrics compute_metrics(const std::vector<RunSample>& samples, const std::vector<double>& soil_edges,
+                        const std::vector<double>& target_edges, const MetricsSettings& settings);
+
+// JSON object with the keys of `hil offline --json` (NaN -> null).
+std::string metrics_json(const Metrics& m, const std::string& controller, const std::string& scenario);
+
+}  // namespace hil::tools

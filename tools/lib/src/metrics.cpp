@@ -1,0 +1,143 @@
+#include "hil/tools/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+namespace hil::tools {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kProbe_s = 1e-6;   // how far each side of a breakpoint the signal is looked at
+
+}  // namespace
+
+std::vector<double> signal_edges(const plant::Signal& s, double end_s) {
+  std::vector<double> edges;
+  double t = 0.0;
+  while (true) {
+    const double b = s.next_breakpoint(t);
+    if (!(b <= end_s)) break;
+    const bool flat_before = s.value(b - kProbe_s) == s.value(b - 2 * kProbe_s);
+    const bool moves_after = s.value(b + kProbe_s) != s.value(b);
+    const bool jumps = s.value(b) != s.value(b - kProbe_s);
+    if ((flat_before && moves_after) || jumps) edges.push_back(b);
+    t = b;
+  }
+  return edges;
+}
+
+Metrics compute_metrics(const std::vector<RunSample>& samples, const std::vector<double>& soil_edges,
+                        const std::vector<double>& target_edges, const MetricsSettings& st) {
+  Metrics m{};
+  double sum_abs = 0, sum = 0, sum2 = 0;
+  std::size_t n = 0;
+  m.max_dev = 0;
+  m.depth_cm_min = m.stroke_cm_min = m.draft_N_min = std::numeric_limits<double>::infinity();
+  m.depth_cm_max = m.stroke_cm_max = m.draft_N_max = -std::numeric_limits<double>::infinity();
+  for (const auto& s : samples) {
+    if (s.t_s < st.start_s) continue;
+    const double e = s.slip - s.target_slip;
+    sum_abs += std::abs(e);
+    sum += e;
+    sum2 += e * e;
+    ++n;
+    m.max_dev = std::max(m.max_dev, std::abs(e));
+    m.depth_cm_min = std::min(m.depth_cm_min, 100 * s.depth_m);
+    m.depth_cm_max = std::max(m.depth_cm_max, 100 * s.depth_m);
+    m.stroke_cm_min = std::min(m.stroke_cm_min, 100 * s.stroke_m);
+    m.stroke_cm_max = std::max(m.stroke_cm_max, 100 * s.stroke_m);
+    m.draft_N_min = std::min(m.draft_N_min, s.draft_N);
+    m.draft_N_max = std::max(m.draft_N_max, s.draft_N);
+  }
+  if (n == 0) {
+    m.mad = m.variance = m.response_time_s = m.response_time_max_s = m.overshoot = m.overshoot_max = kNaN;
+    return m;
+  }
+  m.mad = sum_abs / static_cast<double>(n);
+  const double mean = sum / static_cast<double>(n);
+  m.variance = sum2 / static_cast<double>(n) - mean * mean;
+
+  // Edges of both inputs, in time order; each is evaluated up to the next edge of either.
+  std::vector<std::pair<double, bool>> all;
+  for (double t : soil_edges) if (t >= st.start_s) all.emplace_back(t, false);
+  for (double t : target_edges) if (t >= st.start_s) all.emplace_back(t, true);
+  std::sort(all.begin(), all.end());
+  const double t_last = samples.back().t_s;
+  double rt_sum = 0, os_sum = 0;
+  int os_n = 0;
+  m.response_time_max_s = 0;
+  m.overshoot_max = 0;
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    const double t0 = all[i].first;
+    const double t1 = i + 1 < all.size() ? all[i + 1].first : t_last + 1e-9;
+    EdgeResult r{t0, all[i].second, 0.0, true, 0.0};
+    double last_outside = -1.0;
+    double before = kNaN, after = kNaN;
+    double worst_over = 0.0;
+    for (const auto& s : samples) {
+      if (s.t_s < t0) {
+        before = s.target_slip;
+        continue;
+      }
+      if (s.t_s >= t1) break;
+      if (std::isnan(after)) after = s.target_slip;
+      if (std::abs(s.slip - s.target_slip) > st.band) last_outside = s.t_s;
+      if (r.target_edge && !std::isnan(before)) {
+        const double dir = after > before ? 1.0 : -1.0;
+        worst_over = std::max(worst_over, dir * (s.slip - s.target_slip));
+      }
+    }
+    if (last_outside >= 0.0) {
+      // Settled one sample after the last one outside the band, if that is before the next edge.
+      const double period = samples.size() > 1 ? samples[1].t_s - samples[0].t_s : 0.0;
+      r.response_time_s = last_outside + period - t0;
+      r.settled = last_outside + period < t1 - 1e-9;
+    }
+    r.overshoot = worst_over;
+    rt_sum += r.response_time_s;
+    m.response_time_max_s = std::max(m.response_time_max_s, r.response_time_s);
+    if (r.target_edge) {
+      os_sum += worst_over;
+      ++os_n;
+      m.overshoot_max = std::max(m.overshoot_max, worst_over);
+    }
+    m.edges.push_back(r);
+  }
+  m.response_time_s = all.empty() ? kNaN : rt_sum / static_cast<double>(all.size());
+  if (all.empty()) m.response_time_max_s = kNaN;
+  m.overshoot = os_n == 0 ? kNaN : os_sum / os_n;
+  if (os_n == 0) m.overshoot_max = kNaN;
+  return m;
+}
+
+std::string metrics_json(const Metrics& m, const std::string& controller, const std::string& scenario) {
+  std::ostringstream o;
+  o.precision(8);
+  const auto num = [&](const char* k, double v, bool comma = true) {
+    o << "\"" << k << "\": ";
+    if (std::isfinite(v)) o << v; else o << "null";
+    if (comma) o << ", ";
+  };
+  o << "{\"controller\": \"" << controller << "\", \"scenario\": \"" << scenario << "\", ";
+  num("mad", m.mad);
+  num("variance", m.variance);
+  num("max_dev", m.max_dev);
+  num("response_time_s", m.response_time_s);
+  num("response_time_max_s", m.response_time_max_s);
+  num("overshoot", m.overshoot);
+  num("overshoot_max", m.overshoot_max);
+  num("depth_cm_min", m.depth_cm_min);
+  num("depth_cm_max", m.depth_cm_max);
+  num("stroke_cm_min", m.stroke_cm_min);
+  num("stroke_cm_max", m.stroke_cm_max);
+  num("draft_N_min", m.draft_N_min);
+  num("draft_N_max", m.draft_N_max);
+  int unsettled = 0;
+  for (const auto& e : m.edges) unsettled += e.settled ? 0 : 1;
+  o << "\"edges\": " << m.edges.size() << ", \"edges_not_settled\": " << unsettled << "}";
+  return o.str();
+}
+
+}  // namespace hil::tools

@@ -1,0 +1,44 @@
+#include "hil/tools/report.hpp"
+
+#include <cmath>
+#include <memory>
+
+#include "hil/config/toml_reader.hpp"
+
+namespace hil::tools {
+
+void write_run_csv(const std::string& path, const ClosedLoopResult& r) {
+  std::unique_ptr<std::FILE, int (*)(std::FILE*)> f(std::fopen(path.c_str(), "w"), &std::fclose);
+  if (!f) throw config::ConfigError(path + ": cannot open for writing");
+  std::fprintf(f.get(), "t_s,slip,target_slip,depth_m,stroke_m,draft_N,pressure_Pa,soil_k_N_per_m2,valve_V\n");
+  for (const auto& s : r.samples) {
+    std::fprintf(f.get(), "%.3f,%.6f,%.6f,%.6f,%.7f,%.2f,%.0f,%.1f,%.4f\n", s.t_s, s.slip, s.target_slip,
+                 s.depth_m, s.stroke_m, s.draft_N, s.pressure_Pa, s.soil_k_N_per_m2, s.valve_V);
+  }
+}
+
+namespace {
+std::string cell(double v, const char* fmt) {
+  if (!std::isfinite(v)) return "-";
+  char b[64];
+  std::snprintf(b, sizeof b, fmt, v);
+  return b;
+}
+}  // namespace
+
+void print_metrics_table(std::FILE* out, const std::vector<std::pair<std::string, Metrics>>& rows) {
+  std::fprintf(out, "%-22s %8s %9s %8s %8s %8s %7s %7s %7s %7s %8s %8s\n", "", "MAD", "variance", "max dev",
+               "resp [s]", "overshoot", "d max", "d min", "x max", "x min", "R_H max", "R_H min");
+  std::fprintf(out, "%-22s %8s %9s %8s %8s %8s %7s %7s %7s %7s %8s %8s\n", "", "slip", "slip", "slip", "", "slip",
+               "[cm]", "[cm]", "[cm]", "[cm]", "[N]", "[N]");
+  for (const auto& [label, m] : rows) {
+    std::fprintf(out, "%-22s %8s %9s %8s %8s %8s %7s %7s %7s %7s %8s %8s\n", label.c_str(),
+                 cell(m.mad, "%.4f").c_str(), cell(m.variance, "%.5f").c_str(), cell(m.max_dev, "%.3f").c_str(),
+                 cell(m.response_time_s, "%.2f").c_str(), cell(m.overshoot, "%.3f").c_str(),
+                 cell(m.depth_cm_max, "%.2f").c_str(), cell(m.depth_cm_min, "%.2f").c_str(),
+                 cell(m.stroke_cm_max, "%.2f").c_str(), cell(m.stroke_cm_min, "%.2f").c_str(),
+                 cell(m.draft_N_max, "%.0f").c_str(), cell(m.draft_N_min, "%.0f").c_str());
+  }
+}
+
+}  // namespace hil::tools
