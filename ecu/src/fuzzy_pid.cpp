@@ -156,7 +156,8 @@ float FuzzyPidController::update(const SensorSignals& in, float target_slip) noe
   }
 
   const float ec = (e - e_prev_) * inv_period_per_s_;
-  const FuzzyGains g = infer(params_.e_scale * e, params_.ec_scale * ec);
+  const float sign = params_.tables_use_target_minus_slip ? -1.0f : 1.0f;
+  const FuzzyGains g = infer(sign * params_.e_scale * e, sign * params_.ec_scale * ec);
   const float kp = max_of(0.0f, params_.kp0 + params_.q_p * g.delta_kp);
   const float ki = max_of(0.0f, params_.ki0 + params_.q_i * g.delta_ki);
   const float kd = max_of(0.0f, params_.kd0 + params_.q_d * g.delta_kd);

@@ -148,7 +148,11 @@ def main(argv: list[str]) -> int:
             if len(data) != int(dlc) or len(data) != m.length:
                 fail(f"{tag}: {len(data)} bytes, DLC {dlc}, cantools length {m.length}")
                 continue
-            decoded = m.decode(data, decode_choices=False, scaling=True)
+            try:
+                decoded = m.decode(data, decode_choices=False, scaling=True)
+            except Exception as e:  # noqa: BLE001 - any cantools error is a disagreement
+                fail(f"{tag}: cantools cannot decode it: {e}")
+                continue
             for sname, text in values.items():
                 s = m.get_signal_by_name(sname)
                 want = float(text)
@@ -173,9 +177,13 @@ def main(argv: list[str]) -> int:
                     fail(f"{tag}: Crc {decoded['Crc']} != CRC-8 SAE J1850 {crc}")
                 if data[-2] & 0x0F != int(counter):
                     fail(f"{tag}: counter nibble {data[-2] & 0x0F} != {counter}")
-            again = m.encode(decoded, scaling=True, strict=True)
-            if bytes(again) != data:
-                fail(f"{tag}: cantools re-encodes to {bytes(again).hex().upper()}")
+            try:
+                again = bytes(m.encode(decoded, scaling=True, strict=True))
+            except Exception as e:  # noqa: BLE001
+                fail(f"{tag}: cantools cannot re-encode its decoded values: {e}")
+                continue
+            if again != data:
+                fail(f"{tag}: cantools re-encodes to {again.hex().upper()}")
         else:
             fail(f"unexpected helper output line: {line!r}")
 

@@ -1062,6 +1062,8 @@ def emit_source(db: Database, ns: str, include: str, dbc_name: str) -> str:
         # encode
         w(f"codec::EncodeResult encode(const {m.name}& msg, std::span<std::uint8_t, 8> data) noexcept {{")
         w("  codec::EncodeResult result;")
+        if not m.signals:
+            w("  static_cast<void>(msg);")
         w("  std::uint64_t le = 0;" if uses_le else "  constexpr std::uint64_t le = 0;")
         w("  std::uint64_t be = 0;" if uses_be else "  constexpr std::uint64_t be = 0;")
         for s in m.signals:

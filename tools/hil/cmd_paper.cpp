@@ -17,23 +17,20 @@ namespace hil::cli {
 
 void add_paper_command(CLI::App& app) {
   struct Options {
-    std::string paper, plant, ecu, out = "results";
+    std::string paper, plant, out = "results";
     double duration_s = 0.0;
   };
   auto o = std::make_shared<Options>();
   o->paper = (config::default_config_dir() / "paper.toml").string();
   o->plant = (config::default_config_dir() / "plant.toml").string();
-  o->ecu = (config::default_config_dir() / "ecu.toml").string();
   auto* cmd = app.add_subcommand("paper", "Run the paper's experiments offline with every controller; print Table 1");
   cmd->add_option("--paper-config", o->paper, "experiments, controllers, paper values")->capture_default_str();
   cmd->add_option("--config", o->plant, "plant parameter file")->capture_default_str();
-  cmd->add_option("--ecu-config", o->ecu, "controller tuning file")->capture_default_str();
   cmd->add_option("--out", o->out, "results folder")->capture_default_str();
   cmd->add_option("--duration", o->duration_s, "override every scenario's duration [s]");
   cmd->callback([o] {
     const auto paper = config::load_paper_config(o->paper);
     const auto plant_cfg = config::load_plant_config(o->plant);
-    const auto ecu_cfg = config::load_ecu_config(o->ecu);
     std::filesystem::create_directories(o->out);
     std::ofstream json(std::filesystem::path(o->out) / "metrics.json");
     json << "[\n";
@@ -46,21 +43,22 @@ void add_paper_command(CLI::App& app) {
       auto scenario = config::load_scenario(x.scenario);
       if (o->duration_s > 0.0) scenario.duration_s = o->duration_s;
       std::vector<std::pair<std::string, tools::Metrics>> rows;
-      for (const auto& [label, name] : paper.controllers) {
+      for (const auto& row : paper.controllers) {
         ++done;
         std::fprintf(stderr, "[%zu/%zu] experiment %s (%s), %s ...", done, total, x.key.c_str(),
-                     scenario.name.c_str(), name.c_str());
+                     scenario.name.c_str(), row.label.c_str());
         std::fflush(stderr);
-        const auto r = tools::run_offline(plant_cfg, ecu_cfg, scenario, name);
+        const auto ecu_cfg = config::load_ecu_config(row.ecu_config);
+        const auto r = tools::run_offline(plant_cfg, ecu_cfg, scenario, row.controller);
         const auto m = tools::compute_metrics(r.samples, r.soil_edges, r.target_edges, paper.metrics);
         std::fprintf(stderr, " %.1f s simulated in %.3f s CPU\n", r.simulated_s, r.cpu_s);
         cpu_sum += r.cpu_s;
         sim_sum += r.simulated_s;
         failed += r.failed_ticks;
-        tools::write_run_csv((std::filesystem::path(o->out) / (x.key + "_" + name + ".csv")).string(), r);
-        json << (first_json ? "" : ",\n") << "  " << tools::metrics_json(m, name, scenario.name);
+        tools::write_run_csv((std::filesystem::path(o->out) / (x.key + "_" + row.label + ".csv")).string(), r);
+        json << (first_json ? "" : ",\n") << "  " << tools::metrics_json(m, row.label, scenario.name);
         first_json = false;
-        rows.emplace_back("ours: " + name, m);
+        rows.emplace_back("ours: " + row.label, m);
       }
       for (const auto& [label, m] : x.paper) rows.emplace_back("paper: " + label, m);
       std::printf("\nExperiment (%s): %s — %s, %.0f s\n", x.key.c_str(), x.title.c_str(), scenario.name.c_str(),

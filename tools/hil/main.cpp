@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   hil::cli::add_params_command(app);
   hil::cli::add_offline_command(app);
   hil::cli::add_paper_command(app);
+  hil::cli::add_sweep_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -7,8 +7,9 @@ namespace {
 float f(double v) { return static_cast<float>(v); }
 }  // namespace
 
-EcuConfig load_ecu_config(const std::filesystem::path& path, std::vector<ParamDoc>* docs) {
-  TomlReader root = TomlReader::open(path, docs);
+EcuConfig load_ecu_config(const std::filesystem::path& path, std::vector<ParamDoc>* docs,
+                          const std::vector<std::pair<std::string, double>>* overrides) {
+  TomlReader root = TomlReader::open(path, docs, overrides);
   EcuConfig c{};
   {
     auto t = root.section("control");
@@ -54,6 +55,7 @@ EcuConfig load_ecu_config(const std::filesystem::path& path, std::vector<ParamDo
     z.output_sigma = ecu::crossing_half_sigma(z.output_half_range);
     z.output_limit_V = f(t.number("output_limit_V", "V", 0.01, 5, "|u| limit beyond the dead band"));
     z.derivative_on_measurement = t.boolean("derivative_on_measurement", "D increment on the slip instead of the error");
+    z.tables_use_target_minus_slip = t.boolean("tables_use_target_minus_slip", "feed the rule tables e = target - slip (their convention)");
     t.finish();
   }
   {

@@ -28,7 +28,11 @@ PaperConfig load_paper_config(const std::filesystem::path& path) {
   {
     auto t = root.section("controllers");
     for (const auto& label : t.keys()) {
-      c.controllers.emplace_back(label, t.string(label, controller_names(), "controller of this row"));
+      auto r = t.section(label);
+      PaperConfig::Row row{label, r.string("controller", controller_names(), "controller of this row"),
+                           path.parent_path() / r.any_string("ecu_config", "tuning file, relative to this file")};
+      r.finish();
+      c.controllers.push_back(std::move(row));
     }
     t.finish();
   }

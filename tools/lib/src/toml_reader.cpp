@@ -40,11 +40,26 @@ TomlReader::TomlReader(std::shared_ptr<const toml::table> root, const toml::tabl
 TomlReader::~TomlReader() = default;
 TomlReader::TomlReader(TomlReader&&) noexcept = default;
 
-TomlReader TomlReader::open(const std::filesystem::path& path, std::vector<ParamDoc>* docs) {
+TomlReader TomlReader::open(const std::filesystem::path& path, std::vector<ParamDoc>* docs,
+                            const std::vector<std::pair<std::string, double>>* overrides) {
   auto p = std::make_shared<const std::filesystem::path>(path);
   if (!std::filesystem::exists(path)) throw ConfigError(path.string() + ": no such file");
   try {
-    auto root = std::make_shared<const toml::table>(toml::parse_file(path.string()));
+    auto parsed = toml::parse_file(path.string());
+    // Overrides "section.key" = number replace existing numbers only (typos are errors).
+    for (const auto& [dotted, value] : overrides ? *overrides : std::vector<std::pair<std::string, double>>{}) {
+      const auto dot = dotted.rfind('.');
+      toml::table* t = &parsed;
+      if (dot != std::string::npos) {
+        t = parsed.at_path(dotted.substr(0, dot)).as_table();
+      }
+      const std::string key = dot == std::string::npos ? dotted : dotted.substr(dot + 1);
+      if (t == nullptr || !t->contains(key) || !(t->get(key)->is_number())) {
+        throw ConfigError(path.string() + ": override " + dotted + ": no such numeric key");
+      }
+      t->insert_or_assign(key, value);
+    }
+    auto root = std::make_shared<const toml::table>(std::move(parsed));
     const toml::table* t = root.get();
     return TomlReader(std::move(root), t, std::move(p), "", docs);
   } catch (const toml::parse_error& e) {

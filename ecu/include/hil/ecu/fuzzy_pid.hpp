@@ -111,6 +111,11 @@ struct FuzzyPidParams {
   // and whose second half drives the valve to the opposite limit (test/ecu/fuzzy_pid_test.cpp,
   // TargetStepDoubletWithDerivativeOnErrorAndNotOnMeasurement).
   bool derivative_on_measurement = false;
+  // The rule tables (model-research 5, Liu Jinkun's) are written for the usual e = target - output:
+  // row NB ("output far above target") gives PB for dKp. true feeds them (target - slip) and its
+  // rate, so that a slip excursion above target (the anti-slip case) raises Kp as the paper's
+  // tuning principle (1) says; false feeds slip - target unchanged.
+  bool tables_use_target_minus_slip = true;
   ValveOutputStage stage{};
 };
 

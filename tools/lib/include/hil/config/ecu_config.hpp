@@ -30,7 +30,9 @@ struct EcuConfig {
   ecu::PidParams pid;
 };
 
-EcuConfig load_ecu_config(const std::filesystem::path& path, std::vector<ParamDoc>* docs = nullptr);
+// `overrides`: ("section.key", value) pairs applied over the file (for sweeps).
+EcuConfig load_ecu_config(const std::filesystem::path& path, std::vector<ParamDoc>* docs = nullptr,
+                          const std::vector<std::pair<std::string, double>>* overrides = nullptr);
 
 inline const std::vector<std::string>& controller_names() {
   static const std::vector<std::string> names = {"smc", "fuzzy-pid", "pid"};

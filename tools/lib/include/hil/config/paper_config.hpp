@@ -22,7 +22,11 @@ struct PaperExperiment {
 
 struct PaperConfig {
   tools::MetricsSettings metrics;
-  std::vector<std::pair<std::string, std::string>> controllers;  // (label, controller name)
+  struct Row {
+    std::string label, controller;
+    std::filesystem::path ecu_config;
+  };
+  std::vector<Row> controllers;
   std::vector<PaperExperiment> experiments;
 };
 

@@ -8,6 +8,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace toml {
@@ -35,7 +36,8 @@ struct ParamDoc {
 class TomlReader {
  public:
   // Parses `path`; throws ConfigError with the parser's message and position on a syntax error.
-  static TomlReader open(const std::filesystem::path& path, std::vector<ParamDoc>* docs = nullptr);
+  static TomlReader open(const std::filesystem::path& path, std::vector<ParamDoc>* docs = nullptr,
+                         const std::vector<std::pair<std::string, double>>* overrides = nullptr);
   ~TomlReader();
   TomlReader(TomlReader&&) noexcept;
 

@@ -1,0 +1,357 @@
+// The codec generated from config/can/hil.dbc: layout, round trip, rounding, saturation.
+#include <gtest/gtest.h>
+
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <tuple>
+
+#include "hil/bridge/can_db.hpp"
+#include "hil/bridge/e2e.hpp"
+#include "hil/bridge/frame_codec.hpp"
+
+namespace {
+
+using namespace hil::bridge;
+using codec::SignalInfo;
+using codec::SignalKind;
+
+// Decoded value of a signal may differ from the input by half a raw step; a relative 1e-9 covers
+// the double arithmetic of scale/offset.
+double half_step_tolerance(const SignalInfo& s, double value) {
+  return 0.5 * s.resolution * (1.0 + 1e-9) + 1e-12 * std::max(1.0, std::fabs(value));
+}
+
+enum class Point { kMin, kMax, kMid };
+
+double point_value(const SignalInfo& s, Point p) {
+  double lo = s.minimum;
+  double hi = s.maximum;
+  if (s.kind == SignalKind::kFloat32) {
+    lo = -1.0e30;
+    hi = 1.0e30;
+  }
+  switch (p) {
+    case Point::kMin:
+      return lo;
+    case Point::kMax:
+      return hi;
+    case Point::kMid:
+      break;
+  }
+  const double mid = 0.5 * (lo + hi);
+  if (s.kind == SignalKind::kInteger || s.kind == SignalKind::kEnum ||
+      s.kind == SignalKind::kBool) {
+    return std::floor(mid);
+  }
+  return mid;
+}
+
+template <class Msg>
+void round_trip_at(Point p) {
+  Msg in{};
+  for (std::size_t i = 0; i < Msg::kSignalCount; ++i) {
+    ASSERT_TRUE(db::set_signal_value(in, i, point_value(Msg::kInfo.signals[i], p)));
+  }
+  std::uint8_t data[8];
+  const codec::EncodeResult er = db::encode(in, data);
+  EXPECT_TRUE(er.ok()) << Msg::kName << ": saturated mask " << er.saturated_signals;
+  for (std::size_t b = Msg::kDlc; b < 8; ++b) EXPECT_EQ(data[b], 0) << "byte beyond DLC";
+
+  Msg out{};
+  const codec::DecodeResult dr = db::decode(data, out);
+  EXPECT_TRUE(dr.ok()) << Msg::kName << ": out-of-range mask " << dr.out_of_range_signals;
+  for (std::size_t i = 0; i < Msg::kSignalCount; ++i) {
+    const SignalInfo& s = Msg::kInfo.signals[i];
+    const double want = db::signal_value(in, i);
+    const double got = db::signal_value(out, i);
+    if (s.kind == SignalKind::kFloat32) {
+      EXPECT_EQ(static_cast<float>(got), static_cast<float>(want)) << Msg::kName << "." << s.name;
+    } else {
+      EXPECT_NEAR(got, want, half_step_tolerance(s, want)) << Msg::kName << "." << s.name;
+    }
+  }
+}
+
+template <class... Msgs>
+void round_trip_all(std::tuple<Msgs...>*, Point p) {
+  (round_trip_at<Msgs>(p), ...);
+}
+
+TEST(CanCodec, EveryMessageRoundTripsAtMinMaxAndMid) {
+  for (const Point p : {Point::kMin, Point::kMax, Point::kMid}) {
+    round_trip_all(static_cast<db::AllMessages*>(nullptr), p);
+  }
+}
+
+template <class Msg>
+void check_layout_convention_of() {
+  // Every frame of the bench is E2E-protected with the counter/CRC at the end.
+  EXPECT_TRUE(Msg::kE2eProtected) << Msg::kName;
+  EXPECT_LE(Msg::kDlc, 8) << Msg::kName;
+}
+
+template <class... Msgs>
+void check_layout_convention(std::tuple<Msgs...>*) {
+  (check_layout_convention_of<Msgs>(), ...);
+}
+
+TEST(CanCodec, DatabaseConstantsComeFromTheDbc) {
+  check_layout_convention(static_cast<db::AllMessages*>(nullptr));
+  EXPECT_EQ(db::kBusBitrate_bps, 500000U);
+  EXPECT_EQ(db::kMessageCount, 9U);
+  EXPECT_EQ(db::ValveCommand::kId, 0x100U);
+  EXPECT_EQ(db::ValveCommand::kCycleTime_ms, 10U);
+  EXPECT_EQ(db::ValveCommand::kSender, db::Node::kEcu);
+  EXPECT_EQ(db::EcuStatus::kCycleTime_ms, 100U);
+  EXPECT_EQ(db::WheelSlip::kSender, db::Node::kPlant);
+  EXPECT_EQ(db::HostCommand::kCycleTime_ms, 0U);  // event-driven
+  EXPECT_EQ(db::ParamAck::kId, 0x302U);
+  ASSERT_NE(db::find_message(0x201U), nullptr);
+  EXPECT_STREQ(db::find_message(0x201U)->name, "Hitch");
+  EXPECT_EQ(db::find_message(0x7FFU), nullptr);
+  EXPECT_STREQ(db::to_string(db::EcuState::kSafe), "Safe");
+  EXPECT_STREQ(db::to_string(db::ControllerId::kFuzzyPid), "FuzzyPid");
+  EXPECT_STREQ(db::to_string(db::Node::kHost), "Host");
+  // Default member values are the DBC's start values: the valve starts neutral (2.8 V).
+  EXPECT_DOUBLE_EQ(db::ValveCommand{}.valve_voltage_V, 2.8);
+}
+
+TEST(CanCodec, ValveCommandByteLayout) {
+  db::ValveCommand m;
+  m.valve_voltage_V = 2.5;  // raw 2500 = 0x09C4
+  m.ecu_state = db::EcuState::kRun;
+  m.alive_counter = 0x7;
+  m.sensor_counter_echo = 0xA;
+  m.crc = 0x5E;
+  std::uint8_t data[8];
+  ASSERT_TRUE(db::encode(m, data).ok());
+  const std::uint8_t want[8] = {0xC4, 0x09, 0x01, 0xA7, 0x5E, 0, 0, 0};
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(data[i], want[i]) << "byte " << i;
+}
+
+TEST(CanCodec, WheelSlipByteLayout) {
+  db::WheelSlip m;
+  m.slip = 0.2;                    // raw 2000 = 0x07D0
+  m.ground_speed_mps = 1.736;      // raw 1736 = 0x06C8
+  m.theoretical_speed_mps = 2.17;  // raw 2170 = 0x087A
+  m.alive_counter = 3;
+  std::uint8_t data[8];
+  ASSERT_TRUE(db::encode(m, data).ok());
+  const std::uint8_t want[8] = {0xD0, 0x07, 0xC8, 0x06, 0x7A, 0x08, 0x03, 0x00};
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(data[i], want[i]) << "byte " << i;
+}
+
+TEST(CanCodec, EcuStatusBitFieldsAndFlags) {
+  db::EcuStatus m;
+  m.controller_id = db::ControllerId::kPid;
+  m.ecu_state = db::EcuState::kSafe;
+  m.fault_flags = db::EcuStatus::FaultFlagsBit::kSensorTimeout | db::EcuStatus::FaultFlagsBit::kWatchdog;
+  m.active_target_slip = 0.15;  // raw 1500 = 0x05DC
+  m.enabled = true;
+  m.alive_counter = 0xF;
+  std::uint8_t data[8];
+  ASSERT_TRUE(db::encode(m, data).ok());
+  const std::uint8_t want[6] = {0x22, 0x09, 0xDC, 0x05, 0x1F, 0x00};
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(data[i], want[i]) << "byte " << i;
+
+  db::EcuStatus back;
+  ASSERT_TRUE(db::decode(data, back).ok());
+  EXPECT_EQ(back.controller_id, db::ControllerId::kPid);
+  EXPECT_EQ(back.ecu_state, db::EcuState::kSafe);
+  EXPECT_EQ(back.fault_flags, 0x09);
+  EXPECT_TRUE(back.enabled);
+  EXPECT_EQ(back.alive_counter, 0xF);
+}
+
+TEST(CanCodec, RoundsToNearestRawStep) {
+  db::ValveCommand m;
+  std::uint8_t data[8];
+  m.valve_voltage_V = 1.23449;  // 1234.49 mV -> 1234
+  ASSERT_TRUE(db::encode(m, data).ok());
+  EXPECT_EQ(data[0] | (data[1] << 8), 1234);
+  m.valve_voltage_V = 1.23451;  // 1234.51 mV -> 1235
+  ASSERT_TRUE(db::encode(m, data).ok());
+  EXPECT_EQ(data[0] | (data[1] << 8), 1235);
+
+  db::Hitch h;
+  h.cylinder_pressure_Pa = 12.3456e6;  // 12345.6 kPa -> 12346 kPa
+  h.piston_stroke_m = 0.0883;          // 8830 x 10 um
+  ASSERT_TRUE(db::encode(h, data).ok());
+  db::Hitch hb;
+  ASSERT_TRUE(db::decode(data, hb).ok());
+  EXPECT_DOUBLE_EQ(hb.cylinder_pressure_Pa, 12346000.0);
+  EXPECT_NEAR(hb.piston_stroke_m, 0.0883, 1e-12);
+
+  // Within half a step above the maximum rounds onto the maximum: not a saturation.
+  db::WheelSlip w;
+  w.slip = 1.00004;
+  ASSERT_TRUE(db::encode(w, data).ok());
+  EXPECT_EQ(data[0] | (data[1] << 8), 10000);
+}
+
+TEST(CanCodec, SaturatesOutOfRangeValuesAndFlagsThem) {
+  std::uint8_t data[8];
+  db::ValveCommand m;
+  m.valve_voltage_V = 7.0;
+  codec::EncodeResult r = db::encode(m, data);
+  EXPECT_EQ(r.saturated_signals, db::ValveCommand::kValveVoltageMask);
+  EXPECT_EQ(r.saturated_count(), 1);
+  EXPECT_EQ(data[0] | (data[1] << 8), 5000);
+
+  m.valve_voltage_V = -0.3;
+  r = db::encode(m, data);
+  EXPECT_EQ(r.saturated_signals, db::ValveCommand::kValveVoltageMask);
+  EXPECT_EQ(data[0] | (data[1] << 8), 0);
+
+  m.valve_voltage_V = std::numeric_limits<double>::infinity();
+  r = db::encode(m, data);
+  EXPECT_FALSE(r.ok());
+  EXPECT_EQ(data[0] | (data[1] << 8), 5000);
+
+  // NaN becomes the start value: 2.8 V, neutral.
+  m.valve_voltage_V = std::numeric_limits<double>::quiet_NaN();
+  r = db::encode(m, data);
+  EXPECT_EQ(r.saturated_signals, db::ValveCommand::kValveVoltageMask);
+  EXPECT_EQ(data[0] | (data[1] << 8), 2800);
+
+  // Integer and enum members beyond their DBC range.
+  m.valve_voltage_V = 1.0;
+  m.ecu_state = static_cast<db::EcuState>(9);
+  m.alive_counter = 20;
+  r = db::encode(m, data);
+  EXPECT_EQ(r.saturated_signals, db::ValveCommand::kEcuStateMask | db::ValveCommand::kAliveCounterMask);
+  EXPECT_EQ(data[2] & 0x0F, 2);   // clamped to the table's maximum
+  EXPECT_EQ(data[3] & 0x0F, 15);  // 4-bit counter maximum
+  EXPECT_EQ(data[4], 0);
+
+  // A huge value does not overflow anything (no UB): it saturates.
+  db::AxleLoads a;
+  a.rear_axle_load_N = 1e300;
+  a.front_axle_load_N = -1e300;
+  r = db::encode(a, data);
+  EXPECT_EQ(r.saturated_signals, db::AxleLoads::kRearAxleLoadMask | db::AxleLoads::kFrontAxleLoadMask);
+  EXPECT_EQ(data[0] | (data[1] << 8), 65535);
+  EXPECT_EQ(data[2] | (data[3] << 8), 0);
+}
+
+TEST(CanCodec, DecodeFlagsRawValuesOutsideTheDbcRange) {
+  std::uint8_t data[8] = {0xFF, 0xFF, 0x10, 0x27, 0x11, 0x27, 0x00, 0x00};
+  db::WheelSlip m;
+  const codec::DecodeResult r = db::decode(data, m);
+  EXPECT_EQ(r.out_of_range_signals, db::WheelSlip::kSlipMask | db::WheelSlip::kTheoreticalSpeedMask);
+  EXPECT_NEAR(m.slip, 6.5535, 1e-12);  // stored as received, flagged
+  EXPECT_NEAR(m.ground_speed_mps, 10.0, 1e-12);
+  EXPECT_NEAR(m.theoretical_speed_mps, 10.001, 1e-12);
+
+  std::uint8_t status[8] = {0x73, 0, 0, 0, 0, 0, 0, 0};  // controller 3, state 7: not in tables
+  db::EcuStatus s;
+  const codec::DecodeResult rs = db::decode(status, s);
+  EXPECT_EQ(rs.out_of_range_signals, db::EcuStatus::kControllerIdMask | db::EcuStatus::kEcuStateMask);
+  EXPECT_FALSE(db::is_known(s.ecu_state));
+}
+
+TEST(CanCodec, ParamValueIsIeeeFloat32) {
+  db::ParamSet p;
+  p.param_id = 17;
+  p.param_value = -3.14159274F;
+  p.param_operation = db::ParamOperation::kWrite;
+  std::uint8_t data[8];
+  ASSERT_TRUE(db::encode(p, data).ok());
+  const auto bits = std::bit_cast<std::uint32_t>(-3.14159274F);
+  EXPECT_EQ(data[0], 17);
+  EXPECT_EQ(data[1], bits & 0xFFU);
+  EXPECT_EQ(data[2], (bits >> 8U) & 0xFFU);
+  EXPECT_EQ(data[3], (bits >> 16U) & 0xFFU);
+  EXPECT_EQ(data[4], (bits >> 24U) & 0xFFU);
+  db::ParamSet back;
+  ASSERT_TRUE(db::decode(data, back).ok());
+  EXPECT_EQ(back.param_value, -3.14159274F);  // bit exact
+
+  p.param_value = 1.0F;  // 0x3F800000
+  ASSERT_TRUE(db::encode(p, data).ok());
+  EXPECT_EQ(data[1], 0x00);
+  EXPECT_EQ(data[2], 0x00);
+  EXPECT_EQ(data[3], 0x80);
+  EXPECT_EQ(data[4], 0x3F);
+
+  p.param_value = std::numeric_limits<float>::quiet_NaN();
+  codec::EncodeResult r = db::encode(p, data);
+  EXPECT_EQ(r.saturated_signals, db::ParamSet::kParamValueMask);
+  ASSERT_TRUE(db::decode(data, back).ok());
+  EXPECT_EQ(back.param_value, 0.0F);  // start value
+
+  p.param_value = std::numeric_limits<float>::infinity();
+  r = db::encode(p, data);
+  EXPECT_EQ(r.saturated_signals, db::ParamSet::kParamValueMask);
+  ASSERT_TRUE(db::decode(data, back).ok());
+  EXPECT_EQ(back.param_value, 3.4e38F);  // the DBC maximum
+
+  // A received NaN is flagged.
+  const auto nan_bits = std::bit_cast<std::uint32_t>(std::numeric_limits<float>::quiet_NaN());
+  std::uint8_t raw[8] = {1, static_cast<std::uint8_t>(nan_bits), static_cast<std::uint8_t>(nan_bits >> 8U),
+                         static_cast<std::uint8_t>(nan_bits >> 16U), static_cast<std::uint8_t>(nan_bits >> 24U),
+                         0, 0, 0};
+  db::ParamAck ack;
+  EXPECT_EQ(db::decode(raw, ack).out_of_range_signals, db::ParamAck::kParamValueMask);
+}
+
+TEST(CanCodec, EncodeFrameAppliesE2eAndDecodeFrameChecksIdAndLength) {
+  db::SoilForces m;
+  m.draft_force_N = 7056.0;
+  m.vertical_force_N = 1411.2;
+  m.drive_force_N = 15000.4;
+  CanFrame f;
+  ASSERT_TRUE(encode_frame(m, 9, f).ok());
+  EXPECT_EQ(f.id, 0x202U);
+  EXPECT_EQ(f.dlc, 8);
+  EXPECT_EQ(e2e::alive_counter(f), 9);
+  EXPECT_TRUE(e2e::crc_ok(f));
+
+  db::SoilForces back;
+  ASSERT_TRUE(decode_frame(f, back).ok());
+  EXPECT_DOUBLE_EQ(back.draft_force_N, 7056.0);
+  EXPECT_DOUBLE_EQ(back.vertical_force_N, 1411.0);
+  EXPECT_DOUBLE_EQ(back.drive_force_N, 15000.0);
+  EXPECT_EQ(back.alive_counter, 9);
+  EXPECT_EQ(back.crc, f.data[7]);
+
+  db::Hitch wrong;
+  EXPECT_EQ(decode_frame(f, wrong).status, codec::DecodeStatus::kWrongId);
+  f.dlc = 7;
+  EXPECT_EQ(decode_frame(f, back).status, codec::DecodeStatus::kWrongLength);
+}
+
+TEST(CanCodec, SensorCounterEchoSharesTheCounterByte) {
+  db::ValveCommand cmd;
+  cmd.sensor_counter_echo = 0xC;
+  CanFrame f;
+  ASSERT_TRUE(encode_frame(cmd, 0x5, f).ok());
+  EXPECT_EQ(f.data[3], 0xC5);  // echo in the high nibble, own counter in the low nibble
+  db::ValveCommand back;
+  ASSERT_TRUE(decode_frame(f, back).ok());
+  EXPECT_EQ(back.sensor_counter_echo, 0xC);
+  EXPECT_EQ(back.alive_counter, 0x5);
+}
+
+TEST(CanCodec, SignalTablesDescribeTheDbc) {
+  const codec::MessageInfo& hitch = db::Hitch::kInfo;
+  ASSERT_EQ(hitch.signals.size(), 5U);
+  const SignalInfo& p = hitch.signals[2];
+  EXPECT_STREQ(p.name, "CylinderPressure");
+  EXPECT_STREQ(p.field, "cylinder_pressure_Pa");
+  EXPECT_STREQ(p.unit, "Pa");
+  EXPECT_EQ(p.start_bit, 32);
+  EXPECT_EQ(p.length_bits, 16);
+  EXPECT_TRUE(p.little_endian);
+  EXPECT_DOUBLE_EQ(p.factor, 1000.0);
+  EXPECT_DOUBLE_EQ(p.maximum, 40e6);
+  EXPECT_EQ(db::kMessages.size(), db::kMessageCount);
+  EXPECT_TRUE(std::isnan(db::signal_value(db::Hitch{}, 99)));
+  db::Hitch h;
+  EXPECT_FALSE(db::set_signal_value(h, 99, 1.0));
+}
+
+}  // namespace

@@ -1,0 +1,137 @@
+// The real-time path of the CAN layer does not allocate: encode/decode of every message, E2E
+// protect/check/supervise, in-memory bus send/receive, over many simulated 10 ms periods.
+// The global operator new is replaced to count allocations while a test window is open.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdint>
+#include <cstdlib>
+#include <new>
+#include <tuple>
+
+#include "hil/bridge/bus_load.hpp"
+#include "hil/bridge/can_db.hpp"
+#include "hil/bridge/e2e.hpp"
+#include "hil/bridge/frame_codec.hpp"
+#include "hil/bridge/in_memory_can_bus.hpp"
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<std::uint64_t> g_allocations{0};
+
+void* counted_alloc(std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+}  // namespace
+
+void* operator new(std::size_t size) { return counted_alloc(size); }
+void* operator new[](std::size_t size) { return counted_alloc(size); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace {
+
+using namespace hil::bridge;
+
+constexpr std::int64_t kPeriod_ns = 10'000'000;
+constexpr int kPeriods = 5000;
+
+struct AllocationWindow {
+  AllocationWindow() {
+    g_allocations = 0;
+    g_counting = true;
+  }
+  ~AllocationWindow() { g_counting = false; }
+  std::uint64_t count() const { return g_allocations.load(); }
+};
+
+template <class Msg>
+void send_one(CanBus& bus, e2e::AliveCounter& counter, std::uint64_t& saturations,
+              const Msg& m = Msg{}) {
+  CanFrame f;
+  saturations += static_cast<std::uint64_t>(encode_frame(m, counter.next(), f).saturated_count());
+  bus.send(f);
+}
+
+TEST(RealTimePath, NoAllocationOverManyControlPeriods) {
+  // Set-up (may allocate).
+  InMemoryCanBus bus(2, 64);
+  CanBus& plant = bus.endpoint(0);
+  CanBus& ecu = bus.endpoint(1);
+  const std::array<e2e::RxConfig, 4> rx{
+      e2e::rx_config_for<db::WheelSlip>(10 * kPeriod_ns), e2e::rx_config_for<db::Hitch>(10 * kPeriod_ns),
+      e2e::rx_config_for<db::SoilForces>(10 * kPeriod_ns), e2e::rx_config_for<db::AxleLoads>(10 * kPeriod_ns)};
+  e2e::E2eChecker checker(rx, 0);
+  e2e::AliveCounter c_slip, c_hitch, c_forces, c_axles, c_valve;
+  std::uint64_t saturations = 0;
+  std::uint64_t ok_frames = 0;
+  std::uint64_t decode_flags = 0;
+
+  std::uint64_t allocations = 0;
+  {
+    const AllocationWindow window;
+    for (int period = 0; period < kPeriods; ++period) {
+      const std::int64_t now = (period + 1) * kPeriod_ns;
+      bus.set_time_ns(now);
+      send_one<db::WheelSlip>(plant, c_slip, saturations);
+      send_one<db::Hitch>(plant, c_hitch, saturations);
+      send_one<db::SoilForces>(plant, c_forces, saturations);
+      send_one<db::AxleLoads>(plant, c_axles, saturations);
+
+      CanFrame f;
+      RxTimestamp ts;
+      while (ecu.receive(f, ts) == BusStatus::kOk) {
+        if (checker.check(f, ts.ns) != e2e::RxStatus::kOk) continue;
+        ++ok_frames;
+        switch (f.id) {
+          case db::WheelSlip::kId: {
+            db::WheelSlip m;
+            decode_flags += decode_frame(f, m).out_of_range_signals;
+            break;
+          }
+          case db::Hitch::kId: {
+            db::Hitch m;
+            decode_flags += decode_frame(f, m).out_of_range_signals;
+            break;
+          }
+          default:
+            break;
+        }
+      }
+      checker.supervise(now);
+      db::ValveCommand cmd;
+      cmd.ecu_state = checker.all_valid() ? db::EcuState::kRun : db::EcuState::kInit;
+      send_one(ecu, c_valve, saturations, cmd);
+      while (plant.receive(f, ts) == BusStatus::kOk) {
+        db::ValveCommand back;
+        decode_flags += decode_frame(f, back).out_of_range_signals;
+      }
+      const BusLoad load = worst_case_bus_load();
+      if (load.frame_count == 0) ++saturations;
+    }
+    allocations = window.count();
+  }
+  EXPECT_EQ(allocations, 0U);
+  EXPECT_EQ(ok_frames, 4U * kPeriods);
+  EXPECT_EQ(saturations, 0U);
+  EXPECT_EQ(decode_flags, 0U);
+  EXPECT_TRUE(checker.all_valid());
+}
+
+TEST(RealTimePath, TheCounterSeesAnAllocation) {
+  // Guards the guard: the replaced operator new is really in use.
+  std::uint64_t n = 0;
+  {
+    const AllocationWindow window;
+    auto* p = new int(3);
+    delete p;
+    n = window.count();
+  }
+  EXPECT_EQ(n, 1U);
+}
+
+}  // namespace

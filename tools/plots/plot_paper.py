@@ -1,0 +1,83 @@
+#!/usr/bin/env python3
+"""Plots like the paper's Fig. 7-10 from a results folder written by `hil paper` (or `hil report`):
+slip and target, tillage depth, piston stroke and horizontal draft against time, one panel each,
+controllers overlaid. One PNG per experiment.
+
+usage: plot_paper.py RESULTS_DIR [--experiments a:TITLE:FIGURE ...]
+Reads RESULTS_DIR/<experiment>_<controller>.csv (columns t_s, slip, target_slip, depth_m,
+stroke_m, draft_N, ...). Uses Debian's python3-matplotlib (Agg backend, no display needed).
+"""
+import argparse
+import csv
+import glob
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+STYLE = {"smc": ("tab:red", "SMVSC"), "fuzzy-pid": ("tab:blue", "fuzzy PID"), "pid": ("tab:gray", "PID")}
+
+
+def read(path):
+    cols = {}
+    with open(path) as f:
+        for row in csv.DictReader(f):
+            for k, v in row.items():
+                cols.setdefault(k, []).append(float(v))
+    return cols
+
+
+def plot(results, key, title, figure):
+    files = sorted(glob.glob(os.path.join(results, f"{key}_*.csv")))
+    if not files:
+        print(f"plot_paper: no series for experiment {key} in {results}", file=sys.stderr)
+        return None
+    fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
+    target_drawn = False
+    for path in files:
+        name = os.path.basename(path)[len(key) + 1:-4]
+        color, label = STYLE.get(name, (None, name))
+        d = read(path)
+        t = d["t_s"]
+        if not target_drawn:
+            ax[0].plot(t, d["target_slip"], "k--", lw=1.0, label="target")
+            target_drawn = True
+        ax[0].plot(t, d["slip"], color=color, lw=1.0, label=label)
+        ax[1].plot(t, [100 * v for v in d["depth_m"]], color=color, lw=1.0, label=label)
+        ax[2].plot(t, [100 * v for v in d["stroke_m"]], color=color, lw=1.0, label=label)
+        ax[3].plot(t, d["draft_N"], color=color, lw=1.0, label=label)
+    ax[0].set_ylabel("slip rate")
+    ax[1].set_ylabel("tillage depth [cm]")
+    ax[2].set_ylabel("piston stroke [cm]")
+    ax[3].set_ylabel("horizontal draft [N]")
+    ax[3].set_xlabel("time [s]")
+    for a in ax:
+        a.grid(True, alpha=0.3)
+    ax[0].legend(loc="upper right", ncol=4, fontsize=8)
+    fig.suptitle(f"Experiment ({key}): {title}")
+    fig.tight_layout()
+    out = os.path.join(results, f"{figure}.png")
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("results")
+    ap.add_argument("--experiments", nargs="*", default=[
+        "a:Soil specific resistance with pulse change:fig7_fig9_soil_pulse",
+        "b:Control target value with pulse change:fig8_fig10_target_pulse"])
+    args = ap.parse_args()
+    for spec in args.experiments:
+        key, title, figure = spec.split(":", 2)
+        out = plot(args.results, key, title, figure)
+        if out:
+            print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
