@@ -165,12 +165,16 @@ TEST(SocketCanBus, ReceiveQueueOverflowIsCountedFromSoRxqOvfl) {
   CanFrame got;
   RxTimestamp ts;
   while (receive_within(rx, got, ts, 200ms) == BusStatus::kOk) ++received;
+  // The kernel stamps each queued frame with the drop total at queueing time: the drops after
+  // the last queued frame become visible with the next frame. Send one more.
+  if (tx.send(numbered_frame(0x123, kFrames)) == BusStatus::kOk) ++sent;
+  while (receive_within(rx, got, ts, 200ms) == BusStatus::kOk) ++received;
   const BusCounters c = rx.counters();
   EXPECT_GT(c.rx_overflow_drops, 0U) << "a 4 KiB receive buffer should overflow";
   EXPECT_EQ(received, c.rx_frames);
   // Every frame that left the sender was either received or counted as dropped.
   EXPECT_EQ(received + c.rx_overflow_drops, sent);
-  EXPECT_EQ(tx.counters().tx_frames + tx.counters().tx_dropped, kFrames);
+  EXPECT_EQ(tx.counters().tx_frames + tx.counters().tx_dropped, kFrames + 1U);
 }
 
 TEST(SocketCanBus, NotACanInterfaceIsRefused) {

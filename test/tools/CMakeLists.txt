@@ -3,3 +3,13 @@ add_test(NAME cli_rejects_bad_input
   COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_errors.py $<TARGET_FILE:hil>
           ${HIL_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli_errors)
 set_tests_properties(cli_rejects_bad_input PROPERTIES LABELS unit TIMEOUT 120)
+
+add_executable(test_smc_design test_smc_design.cpp)
+target_compile_definitions(test_smc_design PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")
+target_link_libraries(test_smc_design PRIVATE hil_tools GTest::gtest_main hil_warnings)
+gtest_discover_tests(test_smc_design PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+add_executable(test_closed_loop test_closed_loop.cpp)
+target_compile_definitions(test_closed_loop PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")
+target_link_libraries(test_closed_loop PRIVATE hil_tools GTest::gtest_main hil_warnings)
+gtest_discover_tests(test_closed_loop PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60)

@@ -5,6 +5,8 @@
 // (SO_RXQ_OVFL), optional identifier filters (CAN_RAW_FILTER) and CAN error frames counted
 // (CAN_RAW_ERR_FILTER). Frames sent here reach the other sockets on the same interface (kernel
 // loopback), as on a real bus; the socket does not receive its own frames unless asked to.
+// The kernel reports SO_RXQ_OVFL drops with the next frame it queues after them, so
+// counters().rx_overflow_drops lags until such a frame has been received.
 // EINTR is retried; ENOBUFS/EAGAIN on send count as a dropped frame; ENETDOWN is reported as
 // BusStatus::kInterfaceDown.
 #pragma once
