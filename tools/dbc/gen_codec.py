@@ -21,6 +21,7 @@ Usage:
   gen_codec.py --dbc hil.dbc --header out/hil/bridge/can_db.hpp --source out/can_db.cpp \
                [--include hil/bridge/can_db.hpp] [--namespace hil::bridge::db]
   gen_codec.py --dbc hil.dbc --check          # parse and validate only
+  gen_codec.py --dbc hil.dbc --markdown       # print the frame table (Markdown)
 Exit status: 0 ok, 1 DBC error (message names the file, line and offending item), 2 usage.
 """
 
@@ -1219,6 +1220,35 @@ def emit_source(db: Database, ns: str, include: str, dbc_name: str) -> str:
     return "\n".join(o)
 
 
+def markdown_table(db: Database) -> str:
+    """The frame table of the DBC as Markdown (for docs: bridge/README.md)."""
+    o = ["| id | frame | sender | DLC | cycle | signal | bits (start\\|len) | scaling, range | unit |",
+         "|---|---|---|---|---|---|---|---|---|"]
+    for m in db.messages:
+        cyc = f"{m.cycle_time_ms} ms" if m.cycle_time_ms else "event"
+        first = True
+        for s in m.signals:
+            if s.kind in ("float32", "float64"):
+                scaling = f"IEEE {s.kind}"
+            elif s.kind == "enum":
+                table = db.__dict__["enums"][s.enum_name][0]
+                scaling = ", ".join(f"{v} {d}" for v, d in sorted(table.items()))
+            elif s.kind in ("integer", "bool"):
+                scaling = f"{s.raw_min}..{s.raw_max}"
+                if s.bit_names:
+                    scaling += "; bits: " + ", ".join(f"{b} {n}" for b, n in s.bit_names)
+            else:
+                scaling = f"{s.factor:g} /bit, {s.minimum:g}..{s.maximum:g}"
+            order = "" if s.little_endian else " Motorola"
+            sign = " signed" if s.signed and s.kind not in ("float32", "float64") else ""
+            head = (f"0x{m.frame_id:03X} | {m.name} | {m.sender} | {m.dlc} | {cyc}" if first
+                    else " | | | | ")
+            o.append(f"| {head} | {s.name} | {s.start}\\|{s.length}{order}{sign} | {scaling} | "
+                     f"{s.unit} |")
+            first = False
+    return "\n".join(o) + "\n"
+
+
 def write_if_changed(path: str, text: str) -> None:
     try:
         with open(path, encoding="utf-8") as f:
@@ -1244,8 +1274,10 @@ def main(argv: list[str]) -> int:
                     help="how the source includes the header")
     ap.add_argument("--namespace", default="hil::bridge::db", help="C++ namespace")
     ap.add_argument("--check", action="store_true", help="parse and validate only")
+    ap.add_argument("--markdown", action="store_true",
+                    help="print the frame table as Markdown and exit")
     args = ap.parse_args(argv)
-    if not args.check and not (args.header and args.source):
+    if not (args.check or args.markdown) and not (args.header and args.source):
         ap.error("--header and --source are required unless --check")
     if not re.fullmatch(r"[A-Za-z_]\w*(::[A-Za-z_]\w*)*", args.namespace):
         ap.error(f"bad namespace {args.namespace!r}")
@@ -1258,6 +1290,9 @@ def main(argv: list[str]) -> int:
     except OSError as e:
         print(f"gen_codec.py: error: cannot read {args.dbc}: {e.strerror}", file=sys.stderr)
         return 1
+    if args.markdown:
+        sys.stdout.write(markdown_table(db))
+        return 0
     if args.check:
         print(f"{args.dbc}: {len(db.messages)} messages, "
               f"{sum(len(m.signals) for m in db.messages)} signals, ok")

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   hil::cli::add_offline_command(app);
   hil::cli::add_paper_command(app);
   hil::cli::add_sweep_command(app);
+  hil::cli::add_smc_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
