@@ -24,9 +24,9 @@ find_package(fmt REQUIRED)
 # Absolute path of the source tree, so that programs and tests find config/ wherever they run.
 set(HIL_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 
+add_subdirectory(bridge)
 add_subdirectory(plant)
 add_subdirectory(ecu)
-add_subdirectory(bridge)
 add_subdirectory(tools)
 
 if(HIL_BUILD_TESTS)

@@ -7,3 +7,7 @@ add_library(hil_ecu STATIC
   src/valve_map.cpp)
 target_include_directories(hil_ecu PUBLIC include)
 target_link_libraries(hil_ecu PRIVATE hil_warnings)
+
+# The ECU's CAN node (used by the offline mode and ecud).
+add_library(hil_ecu_node src/node.cpp)
+target_link_libraries(hil_ecu_node PUBLIC hil_ecu hil_can_bus PRIVATE hil_warnings)

@@ -13,3 +13,7 @@ target_link_libraries(hil_plant_integrator
   PUBLIC hil_plant_model
   PRIVATE SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared SUNDIALS::sunmatrixdense_shared
           SUNDIALS::sunlinsoldense_shared hil_warnings)
+
+# The plant's CAN node (used by the offline mode and plantd).
+add_library(hil_plant_node src/node.cpp)
+target_link_libraries(hil_plant_node PUBLIC hil_plant_integrator hil_can_bus PRIVATE hil_warnings)

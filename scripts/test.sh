@@ -16,7 +16,7 @@ log "sanitizer build (address + undefined) and its unit tests"
 ASAN_DIR="$ROOT/build-asan"
 cmake -S "$ROOT" -B "$ASAN_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DHIL_SANITIZE=ON \
   -DHIL_WERROR="${HIL_WERROR:-$([ "${CI:-}" = true ] && echo ON || echo OFF)}" \
-  -DPython3_EXECUTABLE=/usr/bin/python3 >/dev/null
+  -DPython3_EXECUTABLE=/usr/bin/python3 -DHIL_CANTOOLS_PYTHON="$BUILD_DIR/venv/bin/python" >/dev/null
 cmake --build "$ASAN_DIR" -j "$JOBS"
 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$ASAN_DIR" -L unit --output-on-failure -j "$JOBS"

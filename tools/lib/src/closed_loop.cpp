@@ -1,8 +1,13 @@
 #include "hil/tools/closed_loop.hpp"
 
+#include <array>
 #include <cmath>
 #include <ctime>
 
+#include "hil/bridge/in_memory_can_bus.hpp"
+#include "hil/ecu/node.hpp"
+#include "hil/plant/node.hpp"
+#include "hil/tools/host_node.hpp"
 #include "hil/tools/plant_session.hpp"
 
 namespace hil::tools {
@@ -14,28 +19,50 @@ double cpu_seconds() {
   return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
 }
 
-ecu::SensorSignals sensors_of(const plant::PlantOutputs& o) {
-  const auto f = [](double v) { return static_cast<float>(v); };
-  return {f(o.slip), f(o.ground_speed_mps), f(o.theoretical_speed_mps), f(o.depth_m), f(o.stroke_m),
-          f(o.pressure_Pa), f(o.draft_N), f(o.vertical_force_N), f(o.drive_force_N),
-          f(o.rear_axle_load_N), f(o.front_axle_load_N)};
+}  // namespace
+
+EcuControllers::EcuControllers(const config::EcuConfig& ecu, const plant::OperatingState& op) {
+  for (std::size_t i = 0; i < owned.size(); ++i) {
+    owned[i] = config::build_controller(config::controller_names()[i], ecu, op);
+    raw[i] = owned[i].get();
+  }
 }
 
-}  // namespace
+ecu::EcuNodeSettings ecu_node_settings(const config::EcuConfig& ecu, const plant::OperatingState& op,
+                                       const std::string& controller, double initial_target) {
+  ecu::EcuNodeSettings s;
+  s.period_ns = std::llround(ecu.period_s * 1e9);
+  s.neutral_V = static_cast<float>(op.params.valve.neutral_V);
+  s.target_slip_initial = static_cast<float>(initial_target);
+  s.controller_initial = controller_id(controller);
+  return s;
+}
 
 ClosedLoopResult run_offline(const config::PlantConfig& plant_cfg, const config::EcuConfig& ecu_cfg,
                              const config::Scenario& scenario, const std::string& controller,
                              const ProgressFn& progress) {
   PlantSession session(plant_cfg, scenario);
-  auto ctrl = config::build_controller(controller, ecu_cfg, session.operating_state());
   auto& integ = session.integrator();
-  const auto ticks_per_period = std::llround(ecu_cfg.period_s / integ.settings().tick_s);
-  if (ticks_per_period < 1 ||
-      std::abs(static_cast<double>(ticks_per_period) * integ.settings().tick_s - ecu_cfg.period_s) > 1e-12) {
+  const double tick_s = integ.settings().tick_s;
+  const auto ticks_per_period = std::llround(ecu_cfg.period_s / tick_s);
+  if (ticks_per_period < 1 || std::abs(static_cast<double>(ticks_per_period) * tick_s - ecu_cfg.period_s) > 1e-12) {
     throw config::ConfigError("control period " + std::to_string(ecu_cfg.period_s) +
-                              " s is not a whole number of plant ticks (" +
-                              std::to_string(integ.settings().tick_s) + " s)");
+                              " s is not a whole number of plant ticks (" + std::to_string(tick_s) + " s)");
   }
+  const auto tick_ns = std::llround(tick_s * 1e9);
+
+  // The three nodes of the bench on one in-memory CAN bus: every signal crosses the DBC codec.
+  bridge::InMemoryCanBus bus(3);
+  plant::PlantNodeSettings ps;
+  ps.sensor_period_ticks = ticks_per_period;
+  plant::PlantNode plant_node(integ, bus.endpoint(0), ps, 0);
+  EcuControllers controllers(ecu_cfg, session.operating_state());
+  ecu::EcuNode ecu_node(bus.endpoint(1), controllers.raw,
+                        ecu_node_settings(ecu_cfg, session.operating_state(), controller,
+                                          session.target_slip().value(0.0)),
+                        0);
+  HostNode host(bus.endpoint(2), controller_id(controller), true);
+
   ClosedLoopResult r;
   r.controller = controller;
   r.scenario = scenario.name;
@@ -45,21 +72,30 @@ ClosedLoopResult run_offline(const config::PlantConfig& plant_cfg, const config:
   r.samples.reserve(static_cast<std::size_t>(periods));
   const double cpu0 = cpu_seconds();
   for (long long k = 0; k < periods; ++k) {
+    const std::int64_t now_ns = integ.tick() * tick_ns;
     const double t = integ.time_s();
-    const auto out = integ.outputs();
     const double target = session.target_slip().value(t);
-    const float u = ctrl->update(sensors_of(out), static_cast<float>(target));
-    integ.set_valve_voltage(u);
-    r.samples.push_back({t, out.slip, target, out.depth_m, out.stroke_m, out.draft_N, out.pressure_Pa,
-                         integ.soil_k_N_per_m2(), static_cast<double>(u)});
+    host.update(target);
+    const auto out = integ.outputs();
+    const std::uint8_t echo = plant_node.send_sensors();
+    ecu_node.receive(now_ns);
+    ecu_node.run_period(now_ns);
+    if (!plant_node.receive(now_ns, echo)) ++r.unanswered_periods;  // lockstep: must be answered
     for (long long i = 0; i < ticks_per_period; ++i) {
-      if (integ.step_tick() != plant::StepStatus::kOk) ++r.failed_ticks;
+      plant_node.apply(integ.tick() * tick_ns);
+      if (i == 0) {
+        r.samples.push_back({t, out.slip, target, out.depth_m, out.stroke_m, out.draft_N, out.pressure_Pa,
+                             integ.soil_k_N_per_m2(), integ.valve_voltage_V()});
+      }
+      if (plant_node.step() != plant::StepStatus::kOk) ++r.failed_ticks;
     }
     if (progress && k % 100 == 0) progress(static_cast<double>(k) / static_cast<double>(periods));
   }
   r.cpu_s = cpu_seconds() - cpu0;
   r.simulated_s = integ.time_s();
   r.work = integ.total_work();
+  r.ecu_periods_in_safe = ecu_node.counters().periods_in_safe;
+  r.plant_neutral_ticks = plant_node.counters().neutral_ticks;
   return r;
 }
 

@@ -69,6 +69,7 @@ class PlantIntegrator {
   const WorkCounters& last_tick_work() const noexcept { return last_; }
   const WorkCounters& total_work() const noexcept { return total_; }
   const IntegratorSettings& settings() const noexcept { return settings_; }
+  const TractorPlant& model() const noexcept { return plant_; }
 
   // Called by the CVODE right-hand side trampoline.
   int rhs(double t, const double* y, double* ydot) const noexcept;

@@ -3,13 +3,17 @@
 // the CAN frame codec on an in-memory bus: the same nodes as the daemons.
 #pragma once
 
+#include <array>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "hil/config/ecu_config.hpp"
 #include "hil/config/plant_config.hpp"
 #include "hil/config/scenario.hpp"
+#include "hil/ecu/node.hpp"
+#include "hil/plant/steady_state.hpp"
 #include "hil/plant/integrator.hpp"
 #include "hil/tools/metrics.hpp"
 
@@ -24,7 +28,20 @@ struct ClosedLoopResult {
   double simulated_s = 0.0;
   double cpu_s = 0.0;
   int failed_ticks = 0;
+  int unanswered_periods = 0;          // lockstep periods without the ECU's matching command
+  std::uint64_t ecu_periods_in_safe = 0;
+  std::uint64_t plant_neutral_ticks = 0;  // command timeout / start-up recovery
 };
+
+// All three controllers of the ECU, built at start-up (selectable over the bus).
+struct EcuControllers {
+  EcuControllers(const config::EcuConfig& ecu, const plant::OperatingState& op);
+  std::array<std::unique_ptr<ecu::SlipController>, 3> owned;
+  std::array<ecu::SlipController*, 3> raw{};
+};
+
+ecu::EcuNodeSettings ecu_node_settings(const config::EcuConfig& ecu, const plant::OperatingState& op,
+                                       const std::string& controller, double initial_target);
 
 using ProgressFn = std::function<void(double fraction)>;
 

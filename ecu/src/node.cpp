@@ -1,0 +1,235 @@
+#include "hil/ecu/node.hpp"
+
+#include <cmath>
+
+#include "hil/bridge/frame_codec.hpp"
+
+namespace hil::ecu {
+namespace {
+
+namespace db = bridge::db;
+using bridge::e2e::RxStatus;
+
+constexpr std::uint8_t kFreshSlip = 1, kFreshHitch = 2, kFreshForces = 4, kFreshLoads = 8;
+constexpr std::uint8_t kFreshAll = kFreshSlip | kFreshHitch | kFreshForces | kFreshLoads;
+// Host frames are event-driven: no timeout (a day), any counter step accepted.
+constexpr std::int64_t kEventTimeout_ns = 86'400'000'000'000;
+
+std::array<bridge::e2e::RxConfig, 6> rx_configs(const EcuNodeSettings& s) {
+  bridge::e2e::LeakyBucketConfig bucket{};
+  bucket.recovery_frames = s.recovery_frames;
+  bridge::e2e::LeakyBucketConfig host_bucket{};
+  host_bucket.recovery_frames = 1;
+  return {bridge::e2e::rx_config_for<db::WheelSlip>(s.sensor_timeout_ns, 1, bucket),
+          bridge::e2e::rx_config_for<db::Hitch>(s.sensor_timeout_ns, 1, bucket),
+          bridge::e2e::rx_config_for<db::SoilForces>(s.sensor_timeout_ns, 1, bucket),
+          bridge::e2e::rx_config_for<db::AxleLoads>(s.sensor_timeout_ns, 1, bucket),
+          bridge::e2e::rx_config_for<db::HostCommand>(kEventTimeout_ns, 15, host_bucket),
+          bridge::e2e::rx_config_for<db::ParamSet>(kEventTimeout_ns, 15, host_bucket)};
+}
+
+float f(double v) { return static_cast<float>(v); }
+
+}  // namespace
+
+EcuNode::EcuNode(bridge::CanBus& bus, const std::array<SlipController*, 3>& controllers,
+                 const EcuNodeSettings& settings, std::int64_t start_ns)
+    : bus_(bus),
+      controllers_(controllers),
+      settings_(settings),
+      checker_(rx_configs(settings), start_ns),
+      selected_(settings.controller_initial),
+      target_(settings.target_slip_initial),
+      enabled_(settings.enabled_initial),
+      last_valve_V_(settings.neutral_V) {}
+
+SlipController* EcuNode::active() const noexcept {
+  const auto i = static_cast<std::size_t>(selected_);
+  return i < controllers_.size() ? controllers_[i] : nullptr;
+}
+
+void EcuNode::send(const bridge::CanFrame& fr) noexcept {
+  if (bus_.send(fr) != bridge::BusStatus::kOk) ++counters_.tx_dropped;
+}
+
+bool EcuNode::receive(std::int64_t now_ns) noexcept {
+  bridge::CanFrame fr{};
+  bridge::RxTimestamp ts{};
+  while (bus_.receive(fr, ts) == bridge::BusStatus::kOk) {
+    switch (fr.id) {
+      case db::HostCommand::kId: handle_host(fr, now_ns); continue;
+      case db::ParamSet::kId: handle_param(fr, now_ns); continue;
+      case db::WheelSlip::kId:
+      case db::Hitch::kId:
+      case db::SoilForces::kId:
+      case db::AxleLoads::kId: break;
+      default: continue;  // our own or other nodes' frames
+    }
+    if (checker_.check(fr, now_ns) != RxStatus::kOk) {
+      ++counters_.sensor_frames_rejected;
+      continue;
+    }
+    bool ok = false;
+    if (fr.id == db::WheelSlip::kId) {
+      db::WheelSlip m;
+      ok = bridge::decode_frame(fr, m).status == bridge::codec::DecodeStatus::kOk;
+      if (ok) {
+        signals_.slip = f(m.slip);
+        signals_.ground_speed_mps = f(m.ground_speed_mps);
+        signals_.theoretical_speed_mps = f(m.theoretical_speed_mps);
+        slip_counter_ = m.alive_counter;
+        fresh_ = kFreshSlip;  // a new set starts with WheelSlip
+      }
+    } else if (fr.id == db::Hitch::kId) {
+      db::Hitch m;
+      ok = bridge::decode_frame(fr, m).status == bridge::codec::DecodeStatus::kOk;
+      if (ok) {
+        signals_.depth_m = f(m.tillage_depth_m);
+        signals_.stroke_m = f(m.piston_stroke_m);
+        signals_.pressure_Pa = f(m.cylinder_pressure_Pa);
+        fresh_ |= kFreshHitch;
+      }
+    } else if (fr.id == db::SoilForces::kId) {
+      db::SoilForces m;
+      ok = bridge::decode_frame(fr, m).status == bridge::codec::DecodeStatus::kOk;
+      if (ok) {
+        signals_.draft_N = f(m.draft_force_N);
+        signals_.vertical_force_N = f(m.vertical_force_N);
+        signals_.drive_force_N = f(m.drive_force_N);
+        fresh_ |= kFreshForces;
+      }
+    } else {
+      db::AxleLoads m;
+      ok = bridge::decode_frame(fr, m).status == bridge::codec::DecodeStatus::kOk;
+      if (ok) {
+        signals_.rear_axle_load_N = f(m.rear_axle_load_N);
+        signals_.front_axle_load_N = f(m.front_axle_load_N);
+        fresh_ |= kFreshLoads;
+      }
+    }
+    ok ? ++counters_.sensor_frames_ok : ++counters_.sensor_frames_rejected;
+  }
+  return fresh_ == kFreshAll;
+}
+
+void EcuNode::handle_host(const bridge::CanFrame& fr, std::int64_t now_ns) noexcept {
+  db::HostCommand m;
+  if (checker_.check(fr, now_ns) != RxStatus::kOk ||
+      bridge::decode_frame(fr, m).status != bridge::codec::DecodeStatus::kOk || !db::is_known(m.controller_select)) {
+    ++counters_.host_commands_rejected;
+    return;
+  }
+  ++counters_.host_commands;
+  target_ = f(m.target_slip);
+  if (m.controller_select != selected_ || m.enable != enabled_) controller_needs_reset_ = true;
+  selected_ = m.controller_select;
+  enabled_ = m.enable;
+}
+
+void EcuNode::handle_param(const bridge::CanFrame& fr, std::int64_t now_ns) noexcept {
+  db::ParamSet req;
+  if (checker_.check(fr, now_ns) != RxStatus::kOk ||
+      bridge::decode_frame(fr, req).status != bridge::codec::DecodeStatus::kOk) {
+    return;
+  }
+  ++counters_.param_requests;
+  db::ParamAck ack;
+  ack.param_id = req.param_id;
+  ack.param_status = db::ParamStatus::kAccepted;
+  const bool write = req.param_operation == db::ParamOperation::kWrite;
+  const float v = req.param_value;
+  switch (static_cast<EcuParam>(req.param_id)) {
+    case EcuParam::kTargetSlip:
+      if (write && (!(v >= 0.0f) || v > 0.9f)) ack.param_status = db::ParamStatus::kOutOfRange;
+      else if (write) target_ = v;
+      ack.param_value = target_;
+      break;
+    case EcuParam::kEnable:
+      if (write) {
+        const bool en = v != 0.0f;
+        if (en != enabled_) controller_needs_reset_ = true;
+        enabled_ = en;
+      }
+      ack.param_value = enabled_ ? 1.0f : 0.0f;
+      break;
+    case EcuParam::kControllerSelect: {
+      const auto id = static_cast<db::ControllerId>(static_cast<std::uint8_t>(v));
+      if (write && (!(v >= 0.0f) || !db::is_known(id) || controllers_[static_cast<std::size_t>(id)] == nullptr)) {
+        ack.param_status = db::ParamStatus::kOutOfRange;
+      } else if (write && id != selected_) {
+        selected_ = id;
+        controller_needs_reset_ = true;
+      }
+      ack.param_value = static_cast<float>(static_cast<std::uint8_t>(selected_));
+      break;
+    }
+    default:
+      ack.param_status = db::ParamStatus::kUnknownId;
+      break;
+  }
+  bridge::CanFrame out{};
+  bridge::encode_frame(ack, ack_counter_.next(), out);
+  send(out);
+}
+
+void EcuNode::run_period(std::int64_t now_ns) noexcept {
+  ++counters_.periods;
+  checker_.supervise(now_ns);
+  const bool sensors_valid = checker_.valid(db::WheelSlip::kId) && checker_.valid(db::Hitch::kId) &&
+                             checker_.valid(db::SoilForces::kId) && checker_.valid(db::AxleLoads::kId);
+  std::uint8_t faults = 0;
+  using Bit = db::EcuStatus::FaultFlagsBit;
+  for (const auto id : {db::WheelSlip::kId, db::Hitch::kId, db::SoilForces::kId, db::AxleLoads::kId}) {
+    const auto st = checker_.last_status(id);
+    if (st == RxStatus::kTimeout) faults |= Bit::kSensorTimeout;
+    if (st == RxStatus::kCrcError) faults |= Bit::kCrcError;
+    if (st == RxStatus::kRepeated || st == RxStatus::kCounterJump) faults |= Bit::kCounterError;
+    if (!checker_.valid(id)) faults |= Bit::kSensorInvalid;
+  }
+  SlipController* ctrl = active();
+  const auto previous = state_;
+  if (!sensors_valid) {
+    state_ = state_ == db::EcuState::kInit ? db::EcuState::kInit : db::EcuState::kSafe;
+  } else {
+    state_ = db::EcuState::kRun;
+  }
+  if (state_ == db::EcuState::kSafe && previous != db::EcuState::kSafe) ++counters_.safe_entries;
+  if (state_ == db::EcuState::kSafe) ++counters_.periods_in_safe;
+  float u = settings_.neutral_V;
+  if (state_ == db::EcuState::kRun && enabled_ && ctrl != nullptr) {
+    if (controller_needs_reset_ || previous != db::EcuState::kRun) {
+      ctrl->reset();
+      controller_needs_reset_ = false;
+    }
+    u = ctrl->update(signals_, target_);
+    telemetry_ = ctrl->telemetry();
+  } else {
+    controller_needs_reset_ = true;
+    telemetry_ = {};
+    telemetry_.valve_V = u;
+  }
+  if (!std::isfinite(u)) u = settings_.neutral_V;
+  last_valve_V_ = u;
+  fault_flags_ = faults;
+  fresh_ = 0;
+
+  db::ValveCommand cmd;
+  cmd.valve_voltage_V = u;
+  cmd.ecu_state = state_;
+  cmd.sensor_counter_echo = slip_counter_;
+  bridge::CanFrame fr{};
+  bridge::encode_frame(cmd, valve_counter_.next(), fr);
+  send(fr);
+  if (counters_.periods % settings_.status_every_periods == 1 || settings_.status_every_periods == 1) {
+    db::EcuStatus st;
+    st.controller_id = selected_;
+    st.ecu_state = state_;
+    st.fault_flags = faults;
+    st.active_target_slip = target_;
+    st.enabled = enabled_;
+    bridge::encode_frame(st, status_counter_.next(), fr);
+    send(fr);
+  }
+}
+
+}  // namespace hil::ecu
