@@ -15,5 +15,6 @@ void add_offline_command(CLI::App& app);
 void add_paper_command(CLI::App& app);
 void add_sweep_command(CLI::App& app);
 void add_smc_command(CLI::App& app);
+void add_run_command(CLI::App& app);
 
 }  // namespace hil::cli

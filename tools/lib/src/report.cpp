@@ -3,6 +3,7 @@
 #include <cmath>
 #include <memory>
 
+#include "hil/config/scenario.hpp"
 #include "hil/config/toml_reader.hpp"
 
 namespace hil::tools {
@@ -15,6 +16,18 @@ void write_run_csv(const std::string& path, const ClosedLoopResult& r) {
     std::fprintf(f.get(), "%.3f,%.6f,%.6f,%.6f,%.7f,%.2f,%.0f,%.1f,%.4f\n", s.t_s, s.slip, s.target_slip,
                  s.depth_m, s.stroke_m, s.draft_N, s.pressure_Pa, s.soil_k_N_per_m2, s.valve_V);
   }
+}
+
+std::vector<RunSample> read_run_csv(const std::string& path) {
+  std::vector<double> t;
+  std::vector<std::vector<double>> cols(8);
+  const char* names[8] = {"slip", "target_slip", "depth_m", "stroke_m", "draft_N", "pressure_Pa", "soil_k_N_per_m2", "valve_V"};
+  for (int i = 0; i < 8; ++i) config::read_csv_series(path, names[i], t, cols[static_cast<std::size_t>(i)]);
+  std::vector<RunSample> out(t.size());
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    out[k] = {t[k], cols[0][k], cols[1][k], cols[2][k], cols[3][k], cols[4][k], cols[5][k], cols[6][k], cols[7][k]};
+  }
+  return out;
 }
 
 namespace {

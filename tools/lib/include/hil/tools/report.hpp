@@ -12,6 +12,8 @@
 namespace hil::tools {
 
 void write_run_csv(const std::string& path, const ClosedLoopResult& r);
+// Reads what write_run_csv wrote; throws ConfigError naming the line on a malformed row.
+std::vector<RunSample> read_run_csv(const std::string& path);
 
 // Rows: (label, metrics). Columns as the paper's Table 1 plus max deviation, response time and
 // overshoot.
