@@ -25,6 +25,3 @@ add_library(hil_can_bus STATIC src/can_bus.cpp src/socket_can_bus.cpp src/in_mem
 target_include_directories(hil_can_bus PUBLIC include)
 target_link_libraries(hil_can_bus PUBLIC hil_can_codec PRIVATE hil_warnings)
 
-# `hil_can_busload [bitrate_bps]`: worst-case bus load table of the DBC's periodic frames.
-add_executable(hil_can_busload tools/busload_main.cpp)
-target_link_libraries(hil_can_busload PRIVATE hil_can_codec hil_warnings)

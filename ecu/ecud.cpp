@@ -8,6 +8,7 @@
 #include <csignal>
 #include <cstdio>
 #include <fstream>
+#include <unistd.h>
 
 #include "hil/bridge/socket_can_bus.hpp"
 #include "hil/config/ecu_config.hpp"
@@ -22,7 +23,7 @@ volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
 struct Options {
-  std::string can = "vcan0", plant, ecu, controller = "smc", summary, overrun = "log";
+  std::string can = "vcan0", plant, ecu, controller = "smc", summary, overrun = "log", ready_file;
   double target = 0.2, max_run_s = 0.0;
   bool lockstep = false, mlock = false, disabled = false;
   int priority = 0, cpu = -1;
@@ -46,6 +47,7 @@ int run(const Options& o) {
   std::signal(SIGTERM, on_signal);
   std::fprintf(stderr, "ecud: %s on %s, %s, period %.1f ms\n", o.controller.c_str(), o.can.c_str(),
                o.lockstep ? "lockstep" : "real time", ecu_cfg.period_s * 1e3);
+  if (!o.ready_file.empty()) std::ofstream(o.ready_file) << getpid() << "\n";  // socket open: ready
 
   tools::TickTiming timing;
   const std::int64_t period_ns = settings.period_ns;
@@ -121,6 +123,7 @@ int main(int argc, char** argv) {
   app.add_option("--rt-priority", o.priority, "SCHED_FIFO priority (0: normal scheduler)");
   app.add_option("--cpu", o.cpu, "pin to this CPU");
   app.add_option("--summary-json", o.summary, "write counters and timing here at exit");
+  app.add_option("--ready-file", o.ready_file, "write this file once the bus is open (for orchestration)");
   CLI11_PARSE(app, argc, argv);
   try {
     return run(o);

@@ -128,7 +128,8 @@ void add_run_command(CLI::App& app) {
     std::signal(SIGTERM, on_signal);
     std::vector<std::string> ecud = {o->ecud, "--can", o->can, "--config", o->plant, "--ecu-config", o->ecu,
                                      "--controller", o->controller, "--overrun-policy", o->overrun,
-                                     "--summary-json", (dir / "ecud_summary.json").string()};
+                                     "--summary-json", (dir / "ecud_summary.json").string(),
+                                     "--ready-file", (dir / "ecud.ready").string()};
     std::vector<std::string> plantd = {o->plantd, "--can", o->can, "--config", o->plant, "--scenario", o->scenario,
                                        "--controller", o->controller, "--overrun-policy", o->overrun,
                                        "--csv", (dir / "plant.csv").string(),
@@ -144,8 +145,21 @@ void add_run_command(CLI::App& app) {
     }
     std::fprintf(stderr, "hil run: %s with %s on %s (%s), run folder %s\n", scenario.name.c_str(), o->controller.c_str(),
                  o->can.c_str(), o->lockstep ? "lockstep" : "real time", dir.c_str());
+    std::filesystem::remove(dir / "ecud.ready");
     const pid_t ecu_pid = spawn(ecud, dir / "ecud.log");
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let the ECU open its socket
+    // The plant starts once the ECU listens (else the first sensor frames go unanswered).
+    const auto ready_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    while (!std::filesystem::exists(dir / "ecud.ready")) {
+      int status = 0;
+      if (waitpid(ecu_pid, &status, WNOHANG) == ecu_pid || g_interrupted ||
+          std::chrono::steady_clock::now() > ready_deadline) {
+        kill(ecu_pid, SIGTERM);
+        std::fprintf(stderr, "hil run: ecud did not come up; its log:\n");
+        print_tail(dir / "ecud.log", stderr);
+        throw CommandResult(1);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
     const pid_t plant_pid = spawn(plantd, dir / "plantd.log");
     const int plant_rc = wait_child(plant_pid, {ecu_pid});
     kill(ecu_pid, SIGTERM);

@@ -16,5 +16,6 @@ void add_paper_command(CLI::App& app);
 void add_sweep_command(CLI::App& app);
 void add_smc_command(CLI::App& app);
 void add_run_command(CLI::App& app);
+void add_can_commands(CLI::App& app);
 
 }  // namespace hil::cli

@@ -13,7 +13,8 @@ void write_run_csv(const std::string& path, const ClosedLoopResult& r) {
   if (!f) throw config::ConfigError(path + ": cannot open for writing");
   std::fprintf(f.get(), "t_s,slip,target_slip,depth_m,stroke_m,draft_N,pressure_Pa,soil_k_N_per_m2,valve_V\n");
   for (const auto& s : r.samples) {
-    std::fprintf(f.get(), "%.3f,%.6f,%.6f,%.6f,%.7f,%.2f,%.0f,%.1f,%.4f\n", s.t_s, s.slip, s.target_slip,
+    // Round-trip precision: a series read back gives the same metrics as the run that wrote it.
+    std::fprintf(f.get(), "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", s.t_s, s.slip, s.target_slip,
                  s.depth_m, s.stroke_m, s.draft_N, s.pressure_Pa, s.soil_k_N_per_m2, s.valve_V);
   }
 }

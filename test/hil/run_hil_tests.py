@@ -1,0 +1,284 @@
+#!/usr/bin/env python3
+"""HIL tests on real SocketCAN (ctest label `hil`): plantd and ecud as separate processes on vcan0.
+
+  1. lockstep runs give exactly the offline results (series bit for bit, metrics equal),
+     for both paper experiments (30 s, the paper's HIL duration) and both controllers;
+  2. the frames recorded with `candump -L` decode with the DBC (cantools, an independent DBC tool)
+     to the values the plant published;
+  3. real-time runs stay within the overrun policy and rank SMC ahead of the fuzzy PID, as offline;
+     the timing summary is printed (inside the emulated guest it is an emulated figure);
+  4. a HostCommand sent with `cansend` changes the target and controller of a running ecud;
+  5. ecud killed mid-run: plantd survives, holds the valve neutral and records the whole run.
+
+Exits 77 (ctest SKIP) with "SKIPPED: ..." when vcan0 does not exist.
+usage: run_hil_tests.py BUILD_DIR SOURCE_DIR [VENV_PYTHON]
+"""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+BUILD, SRC = sys.argv[1], sys.argv[2]
+VENV_PY = sys.argv[3] if len(sys.argv) > 3 else os.path.join(BUILD, "venv", "bin", "python")
+HIL = os.path.join(BUILD, "tools", "hil", "hil")
+ECUD = os.path.join(BUILD, "ecu", "ecud")
+OUT = os.path.join(BUILD, "hil-tests")
+SCEN = os.path.join(SRC, "config", "scenarios")
+DBC = os.path.join(SRC, "config", "can", "hil.dbc")
+IFACE = os.environ.get("HIL_CAN_IFACE", "vcan0")
+# Real time inside the TCG guest: the guest runs code 15-20x slower and its timer wake-ups are late
+# by 0.2-1.4 ms (more with three busy processes on two emulated CPUs), so a 1 ms tick cannot be
+# kept. Inside the guest the real-time runs use a 2 ms plant tick (the control period stays 10 ms)
+# and tolerate overruns up to a quarter of the ticks; a run that falls further behind fails. On a
+# host with vcan0 (HIL_RT_TICK_S unset) the configured 1 ms tick is used.
+RT_POLICY_FRACTION = 0.25
+RT_TICK_S = float(os.environ.get("HIL_RT_TICK_S", "0"))  # scripts/test.sh sets 0.002 in the guest
+
+results = []
+
+
+def check(name, ok, detail=""):
+    results.append((name, ok))
+    print(f"{'ok  ' if ok else 'FAIL'} {name}{': ' + detail if detail else ''}", flush=True)
+    return ok
+
+
+def run(args, **kw):
+    p = subprocess.run(args, capture_output=True, text=True, **kw)
+    return p
+
+
+def read_csv(path):
+    with open(path) as f:
+        return f.read().splitlines()
+
+
+def hil_run(scenario, controller, out, lockstep, extra=()):
+    args = [HIL, "run", "--can", IFACE, "--scenario", os.path.join(SCEN, scenario + ".toml"),
+            "--controller", controller, "--out", out, "--json"] + (["--lockstep"] if lockstep else []) + list(extra)
+    p = run(args, timeout=900)
+    if p.returncode != 0:
+        print(p.stdout, p.stderr)
+    return p
+
+
+def test_lockstep_equals_offline():
+    for scenario in ("paper_a_soil_pulse_30s", "paper_b_target_pulse_30s"):
+        for controller in ("smc", "fuzzy-pid"):
+            tag = f"{scenario}/{controller}"
+            out = os.path.join(OUT, f"lockstep-{scenario}-{controller}")
+            candump = None
+            log = os.path.join(out, "candump.log")
+            os.makedirs(out, exist_ok=True)
+            if scenario.startswith("paper_a") and controller == "smc":
+                # candump -l writes candump-<date>.log into its working directory; a 4 MiB socket
+                # buffer keeps it from dropping frames while the emulated CPUs are busy.
+                for old in os.listdir(out):
+                    if old.startswith("candump-"):
+                        os.remove(os.path.join(out, old))
+                candump = subprocess.Popen(["candump", "-l", "-r", "4194304", IFACE], cwd=out,
+                                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                time.sleep(0.3)
+            t0 = time.time()
+            p = hil_run(scenario, controller, out, lockstep=True)
+            wall = time.time() - t0
+            if candump:
+                time.sleep(0.3)
+                candump.send_signal(signal.SIGINT)
+                candump.wait(timeout=10)
+                logs = [f for f in os.listdir(out) if f.startswith("candump-")]
+                log = os.path.join(out, logs[0]) if logs else log
+            if not check(f"lockstep run {tag}", p.returncode == 0, f"exit {p.returncode}, {wall:.1f} s wall"):
+                continue
+            hil_m = json.loads(p.stdout.strip().splitlines()[-1])
+            off_csv = os.path.join(out, "offline.csv")
+            q = run([HIL, "offline", "--scenario", os.path.join(SCEN, scenario + ".toml"), "--controller", controller,
+                     "--json", "--csv", off_csv], timeout=300)
+            off_m = json.loads(q.stdout.strip().splitlines()[-1])
+            a, b = read_csv(os.path.join(out, "plant.csv")), read_csv(off_csv)
+            diff = [i for i, (x, y) in enumerate(zip(a, b)) if x != y]
+            check(f"lockstep series == offline series {tag}", len(a) == len(b) and not diff,
+                  f"{len(a)} vs {len(b)} rows, {len(diff)} differ" + (f", first at row {diff[0]}: {a[diff[0]]} | {b[diff[0]]}" if diff else ""))
+            keys = ["mad", "variance", "max_dev", "response_time_s", "overshoot", "depth_cm_min", "depth_cm_max",
+                    "stroke_cm_min", "stroke_cm_max", "draft_N_min", "draft_N_max"]
+            check(f"lockstep metrics == offline metrics {tag}", all(hil_m[k] == off_m[k] for k in keys),
+                  f"mad {hil_m['mad']:.6f} / {off_m['mad']:.6f}")
+            if candump:
+                check_candump(log, os.path.join(out, "plant.csv"))
+
+
+def check_candump(log, plant_csv):
+    """Decodes the candump log with cantools and compares with the series plantd recorded."""
+    if not os.path.exists(VENV_PY):
+        check("candump log decodes with the DBC", False, f"no {VENV_PY} with cantools (scripts/setup.sh makes it)")
+        return
+    code = r'''
+import sys, csv, cantools
+db = cantools.database.load_file(sys.argv[1])
+rows = list(csv.DictReader(open(sys.argv[3])))
+want = {"WheelSlip": [("Slip", "slip", 1e-4)], "Hitch": [("TillageDepth", "depth_m", 1e-4), ("PistonStroke", "stroke_m", 1e-5)],
+        "SoilForces": [("DraftForce", "draft_N", 1.0)]}
+# Frames are matched to samples by their alive counter (+1 per period, mod 16), so a frame that
+# candump missed does not shift the rest.
+index = {k: -1 for k in want}
+last = {k: None for k in want}
+seen = {k: 0 for k in want}
+worst = 0.0
+bad = 0
+for line in open(sys.argv[2]):
+    parts = line.split()
+    if len(parts) < 3 or "#" not in parts[2]:
+        continue
+    ident, data = parts[2].split("#")
+    try:
+        msg = db.get_message_by_frame_id(int(ident, 16))
+    except KeyError:
+        continue
+    if msg.name not in want:
+        continue
+    d = msg.decode(bytes.fromhex(data))
+    c = d["AliveCounter"]
+    index[msg.name] = c if last[msg.name] is None else index[msg.name] + ((c - last[msg.name]) % 16 or 16)
+    last[msg.name] = c
+    k = index[msg.name]
+    seen[msg.name] += 1
+    if k >= len(rows):
+        bad += 1
+        continue
+    for sig, col, res in want[msg.name]:
+        err = abs(d[sig] - float(rows[k][col]))
+        worst = max(worst, err / res)
+        if err > 0.5 * res + 1e-9 * abs(float(rows[k][col])) + 1e-12:
+            bad += 1
+print(f"{seen} frames decoded against {len(rows)} samples; worst error {worst:.3f} resolution steps; {bad} mismatches")
+sys.exit(0 if bad == 0 and all(v >= 0.95 * len(rows) for v in seen.values()) else 1)
+'''
+    p = run([VENV_PY, "-c", code, DBC, log, plant_csv], timeout=600)
+    check("candump log decodes with the DBC (cantools) to the plant's values", p.returncode == 0,
+          (p.stdout + p.stderr).strip().splitlines()[-1] if (p.stdout + p.stderr).strip() else "")
+
+
+def test_realtime_ranking():
+    mads, ok_all = {}, True
+    extra = []
+    tick = 0.001
+    if RT_TICK_S > 0:
+        tick = RT_TICK_S
+        text = open(os.path.join(SRC, "config", "plant.toml")).read()
+        assert "tick_s = 1e-3" in text
+        cfg = os.path.join(OUT, f"plant_tick_{tick * 1e3:g}ms.toml")
+        with open(cfg, "w") as f:
+            f.write(text.replace("tick_s = 1e-3", f"tick_s = {tick!r}"))
+        extra = ["--config", cfg]
+    ticks = int(round(30 / tick))
+    policy = f"tolerate:{int(RT_POLICY_FRACTION * ticks)}"
+    print(f"     real time: plant tick {tick * 1e3:g} ms, overrun policy {policy}")
+    for controller in ("smc", "fuzzy-pid"):
+        out = os.path.join(OUT, f"realtime-a-{controller}")
+        p = hil_run("paper_a_soil_pulse_30s", controller, out, lockstep=False,
+                    extra=["--overrun-policy", policy, "--rt-priority", "50", "--mlockall"] + extra)
+        ok_all &= check(f"real-time run {controller} within overrun policy {policy}", p.returncode == 0, f"exit {p.returncode}")
+        if p.returncode != 0:
+            continue
+        mads[controller] = json.loads(p.stdout.strip().splitlines()[-1])["mad"]
+        s = json.load(open(os.path.join(out, "plantd_summary.json")))
+        t = s["timing"]
+        print(f"     plantd timing (emulated if in the CAN guest), {t['ticks']} ticks of {s['tick_ms']} ms: "
+              f"execution mean {t['execution_us']['mean']:.0f} us p99 {t['execution_us']['p99']:.0f} us max {t['execution_us']['max']:.0f} us; "
+              f"wake-up latency mean {t['latency_us']['mean']:.0f} us p99 {t['latency_us']['p99']:.0f} us max {t['latency_us']['max']:.0f} us; "
+              f"overruns {t['overruns']}; MAD {mads[controller]:.5f}")
+    if len(mads) == 2:
+        check("real time ranks SMC ahead of fuzzy PID (MAD)", mads["smc"] < mads["fuzzy-pid"],
+              f"{mads['smc']:.5f} < {mads['fuzzy-pid']:.5f}")
+
+
+def test_cansend_changes_target():
+    out = os.path.join(OUT, "cansend")
+    os.makedirs(out, exist_ok=True)
+    summary = os.path.join(out, "ecud_summary.json")
+    ready = os.path.join(out, "ecud.ready")
+    if os.path.exists(ready):
+        os.remove(ready)
+    log = os.path.join(out, "candump.log")
+    dump = subprocess.Popen(["candump", "-L", f"{IFACE},180:7FF"], stdout=open(log, "w"))
+    ecud = subprocess.Popen([ECUD, "--can", IFACE, "--controller", "smc", "--target", "0.2", "--summary-json", summary,
+                             "--ready-file", ready], stderr=open(os.path.join(out, "ecud.log"), "w"))
+    for _ in range(3000):
+        if os.path.exists(ready):
+            break
+        time.sleep(0.01)
+    time.sleep(0.3)
+    frame = run([HIL, "can-encode", "HostCommand", "TargetSlip=0.25", "ControllerSelect=1", "Enable=1", "--counter", "0"]).stdout.strip()
+    sent = run(["cansend", IFACE, frame])
+    time.sleep(0.6)
+    ecud.send_signal(signal.SIGTERM)
+    ecud.wait(timeout=30)
+    dump.send_signal(signal.SIGINT)
+    dump.wait(timeout=10)
+    s = json.load(open(summary))
+    check("cansend HostCommand accepted by a running ecud", sent.returncode == 0 and s["host_commands"] == 1,
+          f"frame {frame}, host commands {s['host_commands']}")
+    check("... and it changed the target", abs(s["target_slip"] - 0.25) < 1e-6, f"target {s['target_slip']}")
+    if os.path.exists(VENV_PY):
+        code = r'''
+import sys, cantools
+db = cantools.database.load_file(sys.argv[1])
+last = None
+for line in open(sys.argv[2]):
+    parts = line.split()
+    if len(parts) >= 3 and parts[2].startswith("180#"):
+        last = db.decode_message(0x180, bytes.fromhex(parts[2].split("#")[1]), decode_choices=False)
+print(last)
+sys.exit(0 if last and abs(last["ActiveTargetSlip"] - 0.25) < 1e-6 and last["ControllerId"] == 1 else 1)
+'''
+        p = run([VENV_PY, "-c", code, DBC, log], timeout=300)
+        check("... EcuStatus on the bus reports target 0.25 and the fuzzy PID", p.returncode == 0, p.stdout.strip()[:160])
+
+
+def test_dead_ecu():
+    out = os.path.join(OUT, "dead-ecu")
+    os.makedirs(out, exist_ok=True)
+    ready = os.path.join(out, "ecud.ready")
+    if os.path.exists(ready):
+        os.remove(ready)
+    ecud = subprocess.Popen([ECUD, "--can", IFACE, "--ready-file", ready], stderr=open(os.path.join(out, "ecud.log"), "w"))
+    for _ in range(3000):
+        if os.path.exists(ready):
+            break
+        time.sleep(0.01)
+    plantd = subprocess.Popen([os.path.join(BUILD, "plant", "plantd"), "--can", IFACE, "--scenario",
+                               os.path.join(SCEN, "paper_a_soil_pulse_30s.toml"), "--duration", "6",
+                               "--csv", os.path.join(out, "plant.csv"), "--summary-json", os.path.join(out, "plantd.json")],
+                              stderr=open(os.path.join(out, "plantd.log"), "w"))
+    time.sleep(2.5)
+    ecud.kill()  # SIGKILL: no goodbye
+    ecud.wait()
+    rc = plantd.wait(timeout=300)
+    s = json.load(open(os.path.join(out, "plantd.json")))
+    rows = len(read_csv(os.path.join(out, "plant.csv"))) - 1
+    check("plantd survives a killed ecud and records the whole run", rc == 0 and rows == 600, f"exit {rc}, {rows} rows")
+    check("... with the valve held neutral after the command timeout", s["neutral_ticks"] > 1500,
+          f"{s['neutral_ticks']} neutral ticks of 6000")
+
+
+def main():
+    if not os.path.exists(f"/sys/class/net/{IFACE}"):
+        print(f"SKIPPED: no {IFACE} on this machine (kernel without CAN?). "
+              f"Create it (modprobe vcan; ip link add dev {IFACE} type vcan; ip link set up {IFACE}) "
+              f"or run: ../shared/tools/canvm/run-in-can-vm.sh ctest --test-dir build -L hil")
+        return 77
+    os.makedirs(OUT, exist_ok=True)
+    for t in (test_lockstep_equals_offline, test_cansend_changes_target, test_dead_ecu, test_realtime_ranking):
+        try:
+            t()
+        except Exception as e:  # a crash of the harness is a failure, with its reason
+            check(t.__name__, False, f"{type(e).__name__}: {e}")
+    failed = sum(1 for _, ok in results if not ok)
+    print(f"{len(results) - failed} passed, {failed} failed")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
