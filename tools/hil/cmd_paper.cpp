@@ -66,8 +66,8 @@ void add_paper_command(CLI::App& app) {
       tools::print_metrics_table(stdout, rows);
     }
     json << "\n]\n";
-    std::printf("\nSpeed: %.3f s CPU per 50 s of closed loop (plant + ECU), %.0fx faster than real time; "
-                "the pure-Python reference plant alone needs about 4 s per 50 s.\n",
+    std::printf("\nSpeed: %.3f s CPU per 50 s of closed loop (plant + ECU + CAN codec), %.0fx faster than real "
+                "time.\n",
                 cpu_sum / sim_sum * 50.0, sim_sum / cpu_sum);
     std::printf("Series and metrics.json written to %s\n", o->out.c_str());
     throw CommandResult(failed == 0 ? 0 : 3);

@@ -4,7 +4,7 @@ slip and target, tillage depth, piston stroke and horizontal draft against time,
 controllers overlaid. One PNG per experiment.
 
 usage: plot_paper.py RESULTS_DIR [--experiments a:TITLE:FIGURE ...]
-Reads RESULTS_DIR/<experiment>_<controller>.csv (columns t_s, slip, target_slip, depth_m,
+Reads RESULTS_DIR/<experiment>_<row label>.csv (columns t_s, slip, target_slip, depth_m,
 stroke_m, draft_N, ...). Uses Debian's python3-matplotlib (Agg backend, no display needed).
 """
 import argparse
@@ -18,7 +18,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-STYLE = {"smc": ("tab:red", "SMVSC"), "fuzzy-pid": ("tab:blue", "fuzzy PID"), "pid": ("tab:gray", "PID")}
+STYLE = {"smc": ("tab:red", "SMVSC"), "fuzzy_pid": ("tab:blue", "fuzzy PID"), "pid": ("tab:gray", "PID"),
+         "smc_paper_tuning": ("tab:red", "SMVSC, paper's tuning (psi = 0.01)"),
+         "fuzzy_pid_paper_tuning": ("tab:blue", "fuzzy PID, paper's tuning (Ki = 0.5)")}
+# One figure with this project's tuning (the paper's Fig. 7-10), one with the paper's own numbers.
+GROUPS = [("", ["smc", "fuzzy_pid", "pid"]), ("_paper_tuning", ["smc_paper_tuning", "fuzzy_pid_paper_tuning"])]
 
 
 def read(path):
@@ -30,8 +34,9 @@ def read(path):
     return cols
 
 
-def plot(results, key, title, figure):
-    files = sorted(glob.glob(os.path.join(results, f"{key}_*.csv")))
+def plot(results, key, title, figure, labels):
+    files = [os.path.join(results, f"{key}_{label}.csv") for label in labels]
+    files = [f for f in files if os.path.exists(f)]
     if not files:
         print(f"plot_paper: no series for experiment {key} in {results}", file=sys.stderr)
         return None
@@ -57,7 +62,7 @@ def plot(results, key, title, figure):
     for a in ax:
         a.grid(True, alpha=0.3)
     ax[0].legend(loc="upper right", ncol=4, fontsize=8)
-    fig.suptitle(f"Experiment ({key}): {title}")
+    fig.suptitle(f"Experiment ({key}): {title}" + (" - the paper's tuning" if "paper_tuning" in figure else ""))
     fig.tight_layout()
     out = os.path.join(results, f"{figure}.png")
     fig.savefig(out, dpi=110)
@@ -74,9 +79,10 @@ def main():
     args = ap.parse_args()
     for spec in args.experiments:
         key, title, figure = spec.split(":", 2)
-        out = plot(args.results, key, title, figure)
-        if out:
-            print(f"wrote {out}")
+        for suffix, labels in GROUPS:
+            out = plot(args.results, key, title, figure + suffix, labels)
+            if out:
+                print(f"wrote {out}")
 
 
 if __name__ == "__main__":
