@@ -20,6 +20,7 @@ find_package(SUNDIALS REQUIRED)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(fmt REQUIRED)
+find_package(Threads REQUIRED)
 
 # Absolute path of the source tree, so that programs and tests find config/ wherever they run.
 set(HIL_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")

@@ -25,3 +25,34 @@ add_library(hil_can_bus STATIC src/can_bus.cpp src/socket_can_bus.cpp src/in_mem
 target_include_directories(hil_can_bus PUBLIC include)
 target_link_libraries(hil_can_bus PUBLIC hil_can_codec PRIVATE hil_warnings)
 
+
+# Telemetry: LCM message types compiled by lcm-gen at build time (into the build tree), and the
+# real-time hand-off / publisher thread / sinks.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
+find_program(LCM_GEN lcm-gen REQUIRED)
+set(HIL_LCM_TYPES plant_state_t ecu_state_t rt_stats_t run_event_t)
+set(HIL_LCM_GEN_DIR "${CMAKE_CURRENT_BINARY_DIR}/lcm_generated")
+set(hil_lcm_sources "")
+set(hil_lcm_headers "")
+foreach(t IN LISTS HIL_LCM_TYPES)
+  list(APPEND hil_lcm_sources "${CMAKE_CURRENT_SOURCE_DIR}/lcm/${t}.lcm")
+  list(APPEND hil_lcm_headers "${HIL_LCM_GEN_DIR}/hil_lcm/${t}.hpp")
+endforeach()
+add_custom_command(
+  OUTPUT ${hil_lcm_headers}
+  COMMAND ${LCM_GEN} --cpp --cpp-hpath "${HIL_LCM_GEN_DIR}" ${hil_lcm_sources}
+  DEPENDS ${hil_lcm_sources}
+  COMMENT "lcm-gen: telemetry message types"
+  VERBATIM)
+add_custom_target(hil_lcm_types DEPENDS ${hil_lcm_headers})
+
+add_library(hil_telemetry STATIC src/telemetry.cpp ${hil_lcm_headers})
+add_dependencies(hil_telemetry hil_lcm_types)
+target_include_directories(hil_telemetry PUBLIC include)
+target_include_directories(hil_telemetry SYSTEM PUBLIC "${HIL_LCM_GEN_DIR}")
+target_link_libraries(hil_telemetry PUBLIC PkgConfig::LCM Threads::Threads PRIVATE hil_warnings)
+# LCM 1.3's lcm_coretypes.h encodes and decodes doubles through int64_t pointers, which breaks the
+# strict-aliasing rule: at -O2 GCC then reads stale values after decode() (seen: every decoded
+# double read back as 0). Every user of the generated types compiles without that assumption.
+target_compile_options(hil_telemetry PUBLIC -fno-strict-aliasing)

@@ -16,7 +16,7 @@ target_link_libraries(hil_plant_integrator
 
 # The plant's CAN node (used by the offline mode and plantd).
 add_library(hil_plant_node src/node.cpp)
-target_link_libraries(hil_plant_node PUBLIC hil_plant_integrator hil_can_bus PRIVATE hil_warnings)
+target_link_libraries(hil_plant_node PUBLIC hil_plant_integrator hil_can_bus hil_telemetry PRIVATE hil_warnings)
 
 add_executable(plantd plantd.cpp)
 target_link_libraries(plantd PRIVATE hil_tools CLI11::CLI11 hil_warnings)

@@ -232,4 +232,26 @@ void EcuNode::run_period(std::int64_t now_ns) noexcept {
   }
 }
 
+hil_lcm::ecu_state_t EcuNode::telemetry_sample(std::int64_t now_ns) const noexcept {
+  hil_lcm::ecu_state_t m{};
+  m.utime = now_ns / 1000;
+  m.period = static_cast<std::int64_t>(counters_.periods);
+  m.target_slip = target_;
+  m.error = telemetry_.error;
+  m.sliding_variable = telemetry_.sliding_variable;
+  m.kp = telemetry_.kp;
+  m.ki = telemetry_.ki;
+  m.kd = telemetry_.kd;
+  m.command = telemetry_.command;
+  m.valve_V = last_valve_V_;
+  m.state = static_cast<std::int8_t>(state_);
+  m.controller_id = static_cast<std::int8_t>(selected_);
+  m.enabled = enabled_ ? 1 : 0;
+  m.fault_flags = static_cast<std::int8_t>(fault_flags_);
+  m.periods_in_safe = static_cast<std::int64_t>(counters_.periods_in_safe);
+  m.sensor_frames_rejected = static_cast<std::int64_t>(counters_.sensor_frames_rejected);
+  m.host_commands = static_cast<std::int64_t>(counters_.host_commands);
+  return m;
+}
+
 }  // namespace hil::ecu

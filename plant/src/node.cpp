@@ -109,4 +109,41 @@ std::uint8_t PlantNode::send_sensors() noexcept {
   return echo;
 }
 
+hil_lcm::plant_state_t PlantNode::telemetry_sample(double target_slip) const noexcept {
+  const PlantOutputs o = integ_.outputs();
+  hil_lcm::plant_state_t m{};
+  const double t = integ_.time_s();
+  m.utime = static_cast<std::int64_t>(t * 1e6 + 0.5);
+  m.tick = integ_.tick();
+  m.t_s = t;
+  m.slip = o.slip;
+  m.target_slip = target_slip;
+  m.ground_speed_mps = o.ground_speed_mps;
+  m.theoretical_speed_mps = o.theoretical_speed_mps;
+  m.engine_speed_rad_s = o.engine_speed_rad_s;
+  m.depth_m = o.depth_m;
+  m.stroke_m = o.stroke_m;
+  m.piston_velocity_mps = o.piston_velocity_mps;
+  m.pressure_Pa = o.pressure_Pa;
+  m.valve_ratio = o.valve_ratio;
+  m.valve_flow_m3_s = o.valve_flow_m3_s;
+  m.valve_V = integ_.valve_voltage_V();
+  m.soil_k_N_per_m2 = integ_.soil_k_N_per_m2();
+  m.draft_N = o.draft_N;
+  m.vertical_force_N = o.vertical_force_N;
+  m.drive_force_N = o.drive_force_N;
+  m.rear_rolling_resistance_N = o.rear_rolling_resistance_N;
+  m.front_rolling_resistance_N = o.front_rolling_resistance_N;
+  m.rear_axle_load_N = o.rear_axle_load_N;
+  m.front_axle_load_N = o.front_axle_load_N;
+  m.engine_torque_Nm = o.engine_torque_Nm;
+  m.tractive_efficiency = o.tractive_efficiency;
+  m.drawbar_power_W = o.drawbar_power_W;
+  m.rear_axle_drop_m = o.rear_axle_drop_m;
+  m.front_axle_drop_m = o.front_axle_drop_m;
+  m.valve_forced_neutral = forced_neutral_ ? 1 : 0;
+  m.front_wheels_unloaded = o.front_wheels_unloaded ? 1 : 0;
+  return m;
+}
+
 }  // namespace hil::plant

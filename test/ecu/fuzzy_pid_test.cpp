@@ -275,7 +275,8 @@ TEST(FuzzyPid, ActiveGainsFollowTheInference) {
   FuzzyPidController c;
   const float e = 0.1f;
   c.update(with_slip(kTarget + e), kTarget);  // first step: ec = 0
-  const FuzzyGains g = c.infer(e, 0.0f);
+  // The tables are fed their own convention, target - slip (tables_use_target_minus_slip).
+  const FuzzyGains g = c.infer(-e, 0.0f);
   const ControllerTelemetry t = c.telemetry();
   EXPECT_NEAR(t.kp, 12.0f + 1.0f * g.delta_kp, 1e-5f);
   EXPECT_NEAR(t.ki, 0.5f + 0.1f * g.delta_ki, 1e-5f);
@@ -288,7 +289,7 @@ TEST(FuzzyPid, QuantisationFactorsScaleTheFuzzyInputs) {
   p.e_scale = 4.0f;
   FuzzyPidController c(p);
   c.update(with_slip(kTarget + 0.1f), kTarget);
-  EXPECT_NEAR(c.telemetry().kp, 12.0f + c.infer(0.4f, 0.0f).delta_kp, 1e-5f);
+  EXPECT_NEAR(c.telemetry().kp, 12.0f + c.infer(-0.4f, 0.0f).delta_kp, 1e-5f);  // target - slip
 }
 
 TEST(FuzzyPid, GainsAreClampedAtZero) {
@@ -297,22 +298,24 @@ TEST(FuzzyPid, GainsAreClampedAtZero) {
   p.q_i = 1.0f;
   p.q_d = 1.0f;
   FuzzyPidController c(p);
-  // e = +0.6, ec = 0: ΔKp is about NM, so 12 + 5·ΔKp < 0 unclamped.
+  // The tables see target - slip: slip 0.6 below target is their e = +0.6, where ΔKp is about NM,
+  // so 12 + 5·ΔKp < 0 unclamped.
   ASSERT_LT(p.kp0 + p.q_p * c.infer(0.6f, 0.0f).delta_kp, 0.0f);
-  for (int k = 0; k < 3; ++k) c.update(with_slip(kTarget + 0.6f), kTarget);
+  for (int k = 0; k < 3; ++k) c.update(with_slip(kTarget - 0.6f), kTarget);
   EXPECT_EQ(c.telemetry().kp, 0.0f);
   EXPECT_GT(c.telemetry().ki, 0.0f);
-  // e = −0.6, ec = 0: ΔKi about NM and ΔKd about NB drive Ki and Kd below 0 unclamped.
+  // Tables' e = −0.6 (slip 0.6 above target), ec = 0: ΔKi about NM and ΔKd about NB drive Ki
+  // and Kd below 0 unclamped.
   ASSERT_LT(p.ki0 + p.q_i * c.infer(-0.6f, 0.0f).delta_ki, 0.0f);
   ASSERT_LT(p.kd0 + p.q_d * c.infer(-0.6f, 0.0f).delta_kd, 0.0f);
   c.reset();
-  for (int k = 0; k < 3; ++k) c.update(with_slip(kTarget - 0.6f), kTarget);
+  for (int k = 0; k < 3; ++k) c.update(with_slip(kTarget + 0.6f), kTarget);
   EXPECT_EQ(c.telemetry().ki, 0.0f);
   EXPECT_EQ(c.telemetry().kd, 0.0f);
   EXPECT_GT(c.telemetry().kp, 0.0f);
   // With Ki = Kd = 0 and a constant error the velocity form holds its output.
   const float held = c.telemetry().command;
-  c.update(with_slip(kTarget - 0.6f), kTarget);
+  c.update(with_slip(kTarget + 0.6f), kTarget);
   EXPECT_FLOAT_EQ(c.telemetry().command, held);
 }
 
@@ -384,7 +387,7 @@ TEST(FuzzyPid, AccumulatedOutputCannotWindUp) {
 
   for (int k = 0; k < kSaturatedSteps; ++k) step(kHigh);
   EXPECT_FLOAT_EQ(c.telemetry().command, u_max);
-  EXPECT_GT(naive_u, 10.0f);
+  EXPECT_GT(naive_u, 4.0f * u_max);  // an unclamped sum would be far beyond the valve's range
 
   int periods_to_leave = -1;
   for (int k = 1; k <= kRampSteps; ++k) {

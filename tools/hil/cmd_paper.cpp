@@ -49,13 +49,15 @@ void add_paper_command(CLI::App& app) {
                      scenario.name.c_str(), row.label.c_str());
         std::fflush(stderr);
         const auto ecu_cfg = config::load_ecu_config(row.ecu_config);
-        const auto r = tools::run_offline(plant_cfg, ecu_cfg, scenario, row.controller);
+        const auto stem = std::filesystem::path(o->out) / (x.key + "_" + row.label);
+        bridge::LcmLogSink sink(stem.string() + ".lcm");  // the same telemetry as a HIL run
+        const auto r = tools::run_offline(plant_cfg, ecu_cfg, scenario, row.controller, {}, &sink);
         const auto m = tools::compute_metrics(r.samples, r.soil_edges, r.target_edges, paper.metrics);
         std::fprintf(stderr, " %.1f s simulated in %.3f s CPU\n", r.simulated_s, r.cpu_s);
         cpu_sum += r.cpu_s;
         sim_sum += r.simulated_s;
         failed += r.failed_ticks;
-        tools::write_run_csv((std::filesystem::path(o->out) / (x.key + "_" + row.label + ".csv")).string(), r);
+        tools::write_run_csv(stem.string() + ".csv", r);
         json << (first_json ? "" : ",\n") << "  " << tools::metrics_json(m, row.label, scenario.name);
         first_json = false;
         rows.emplace_back("ours: " + row.label, m);

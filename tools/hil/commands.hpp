@@ -17,5 +17,6 @@ void add_sweep_command(CLI::App& app);
 void add_smc_command(CLI::App& app);
 void add_run_command(CLI::App& app);
 void add_can_commands(CLI::App& app);
+void add_report_command(CLI::App& app);
 
 }  // namespace hil::cli

@@ -38,7 +38,6 @@ def plot(results, key, title, figure, labels):
     files = [os.path.join(results, f"{key}_{label}.csv") for label in labels]
     files = [f for f in files if os.path.exists(f)]
     if not files:
-        print(f"plot_paper: no series for experiment {key} in {results}", file=sys.stderr)
         return None
     fig, ax = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
     target_drawn = False
@@ -79,10 +78,14 @@ def main():
     args = ap.parse_args()
     for spec in args.experiments:
         key, title, figure = spec.split(":", 2)
+        wrote = 0
         for suffix, labels in GROUPS:
             out = plot(args.results, key, title, figure + suffix, labels)
             if out:
+                wrote += 1
                 print(f"wrote {out}")
+        if not wrote:
+            print(f"plot_paper: no series for experiment {key} in {args.results}", file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -3,12 +3,14 @@
 #include <array>
 #include <cmath>
 #include <ctime>
+#include <optional>
 
 #include "hil/bridge/in_memory_can_bus.hpp"
 #include "hil/ecu/node.hpp"
 #include "hil/plant/node.hpp"
 #include "hil/tools/host_node.hpp"
 #include "hil/tools/plant_session.hpp"
+#include "hil/tools/telemetry_log.hpp"
 
 namespace hil::tools {
 namespace {
@@ -38,9 +40,16 @@ ecu::EcuNodeSettings ecu_node_settings(const config::EcuConfig& ecu, const plant
   return s;
 }
 
+void EdgeEvents::offer_until(bridge::TelemetryPublisher& p, double t1) {
+  for (; next_ < edges_.size() && edges_[next_] < t1; ++next_) {
+    const double e = edges_[next_];
+    p.offer(bridge::EventSample::make(e, kind_, signal_.value(e + 1e-6), ""));
+  }
+}
+
 ClosedLoopResult run_offline(const config::PlantConfig& plant_cfg, const config::EcuConfig& ecu_cfg,
                              const config::Scenario& scenario, const std::string& controller,
-                             const ProgressFn& progress) {
+                             const ProgressFn& progress, bridge::TelemetrySink* telemetry) {
   PlantSession session(plant_cfg, scenario);
   auto& integ = session.integrator();
   const double tick_s = integ.settings().tick_s;
@@ -70,6 +79,14 @@ ClosedLoopResult run_offline(const config::PlantConfig& plant_cfg, const config:
   r.target_edges = signal_edges(session.target_slip(), scenario.duration_s);
   const auto periods = std::llround(scenario.duration_s / ecu_cfg.period_s);
   r.samples.reserve(static_cast<std::size_t>(periods));
+  // Offline there is no deadline: the hand-off waits instead of dropping, so the log is complete.
+  std::optional<bridge::TelemetryPublisher> pub;
+  EdgeEvents soil_events(r.soil_edges, hil_lcm::run_event_t::SOIL_EDGE, session.soil());
+  EdgeEvents target_events(r.target_edges, hil_lcm::run_event_t::TARGET_EDGE, session.target_slip());
+  if (telemetry != nullptr) {
+    pub.emplace(*telemetry, 8192, bridge::TelemetryPublisher::WhenFull::kWait);
+    offer_run_start(*pub, scenario.name, controller);
+  }
   const double cpu0 = cpu_seconds();
   for (long long k = 0; k < periods; ++k) {
     const std::int64_t now_ns = integ.tick() * tick_ns;
@@ -81,15 +98,39 @@ ClosedLoopResult run_offline(const config::PlantConfig& plant_cfg, const config:
     ecu_node.receive(now_ns);
     ecu_node.run_period(now_ns);
     if (!plant_node.receive(now_ns, echo)) ++r.unanswered_periods;  // lockstep: must be answered
+    const auto work_before = integ.total_work();
     for (long long i = 0; i < ticks_per_period; ++i) {
       plant_node.apply(integ.tick() * tick_ns);
       if (i == 0) {
         r.samples.push_back({t, out.slip, target, out.depth_m, out.stroke_m, out.draft_N, out.pressure_Pa,
                              integ.soil_k_N_per_m2(), integ.valve_voltage_V()});
+        if (pub) {
+          pub->offer(plant_node.telemetry_sample(target));
+          pub->offer(ecu_node.telemetry_sample(now_ns));
+          // Edges up to the middle of this period (the samples are on the period grid).
+          const double t_mid = t + 0.5 * ecu_cfg.period_s;
+          soil_events.offer_until(*pub, t_mid);
+          target_events.offer_until(*pub, t_mid);
+        }
       }
       if (plant_node.step() != plant::StepStatus::kOk) ++r.failed_ticks;
     }
+    if (pub) {
+      const auto& w = integ.total_work();
+      hil_lcm::rt_stats_t st{};
+      st.utime = static_cast<std::int64_t>(t * 1e6 + 0.5);
+      st.source = 0;
+      st.ticks = integ.tick();
+      st.cvode_steps = static_cast<std::int32_t>(w.steps - work_before.steps);
+      st.cvode_rhs_evals = static_cast<std::int32_t>(w.rhs_evals - work_before.rhs_evals);
+      st.cvode_jacobian_evals = static_cast<std::int32_t>(w.jacobian_evals - work_before.jacobian_evals);
+      pub->offer(st);
+    }
     if (progress && k % 100 == 0) progress(static_cast<double>(k) / static_cast<double>(periods));
+  }
+  if (pub) {
+    pub->offer(bridge::EventSample::make(integ.time_s(), hil_lcm::run_event_t::RUN_END, 0.0, ""));
+    pub->stop();
   }
   r.cpu_s = cpu_seconds() - cpu0;
   r.simulated_s = integ.time_s();

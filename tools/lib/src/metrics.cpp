@@ -18,7 +18,7 @@ std::vector<double> signal_edges(const plant::Signal& s, double end_s) {
   double t = 0.0;
   while (true) {
     const double b = s.next_breakpoint(t);
-    if (!(b <= end_s)) break;
+    if (!(b < end_s)) break;  // an edge at the very end has no samples after it
     const bool flat_before = s.value(b - kProbe_s) == s.value(b - 2 * kProbe_s);
     const bool moves_after = s.value(b + kProbe_s) != s.value(b);
     const bool jumps = s.value(b) != s.value(b - kProbe_s);

@@ -10,6 +10,7 @@
 #include "hil/bridge/can_bus.hpp"
 #include "hil/bridge/can_db.hpp"
 #include "hil/bridge/e2e.hpp"
+#include "hil/bridge/telemetry.hpp"
 #include "hil/ecu/controller.hpp"
 
 namespace hil::ecu {
@@ -51,6 +52,9 @@ class EcuNode {
   bool receive(std::int64_t now_ns) noexcept;
   // One 10 ms task: validity, state machine, controller, ValveCommand (+ EcuStatus on its cycle).
   void run_period(std::int64_t now_ns) noexcept;
+
+  // The ECU's state after the last period as a telemetry sample (fixed size, real-time safe).
+  hil_lcm::ecu_state_t telemetry_sample(std::int64_t now_ns) const noexcept;
 
   bridge::db::EcuState state() const noexcept { return state_; }
   float target_slip() const noexcept { return target_; }

@@ -9,6 +9,7 @@
 
 #include "hil/bridge/can_bus.hpp"
 #include "hil/bridge/e2e.hpp"
+#include "hil/bridge/telemetry.hpp"
 #include "hil/plant/integrator.hpp"
 
 namespace hil::plant {
@@ -49,6 +50,9 @@ class PlantNode {
   // Sends the four sensor frames from the present plant outputs. Returns the WheelSlip alive
   // counter used (what the ECU echoes).
   std::uint8_t send_sensors() noexcept;
+
+  // The present plant state as a telemetry sample (fixed size, real-time safe).
+  hil_lcm::plant_state_t telemetry_sample(double target_slip) const noexcept;
 
   bool valve_forced_neutral() const noexcept { return forced_neutral_; }
   double commanded_voltage_V() const noexcept { return command_V_; }

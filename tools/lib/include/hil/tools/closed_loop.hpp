@@ -12,6 +12,7 @@
 #include "hil/config/ecu_config.hpp"
 #include "hil/config/plant_config.hpp"
 #include "hil/config/scenario.hpp"
+#include "hil/bridge/telemetry.hpp"
 #include "hil/ecu/node.hpp"
 #include "hil/plant/steady_state.hpp"
 #include "hil/plant/integrator.hpp"
@@ -45,8 +46,25 @@ ecu::EcuNodeSettings ecu_node_settings(const config::EcuConfig& ecu, const plant
 
 using ProgressFn = std::function<void(double fraction)>;
 
+// `telemetry`: if given, every period's plant and ECU state, the plant's integrator work and the
+// run events (start, scenario edges, end) are written to it, as plantd and ecud publish them.
 ClosedLoopResult run_offline(const config::PlantConfig& plant_cfg, const config::EcuConfig& ecu_cfg,
                              const config::Scenario& scenario, const std::string& controller,
-                             const ProgressFn& progress = {});
+                             const ProgressFn& progress = {}, bridge::TelemetrySink* telemetry = nullptr);
+
+// Offers each scenario edge once, as a run event, when the run reaches it.
+class EdgeEvents {
+ public:
+  EdgeEvents(std::vector<double> edges, std::int8_t kind, const plant::Signal& signal)
+      : edges_(std::move(edges)), kind_(kind), signal_(signal) {}
+  // Offers the edges before `t1` not offered yet.
+  void offer_until(bridge::TelemetryPublisher& p, double t1);
+
+ private:
+  std::vector<double> edges_;
+  std::int8_t kind_;
+  const plant::Signal& signal_;
+  std::size_t next_ = 0;
+};
 
 }  // namespace hil::tools

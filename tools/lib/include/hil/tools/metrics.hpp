@@ -49,7 +49,7 @@ struct Metrics {
   std::vector<EdgeResult> edges;
 };
 
-// Times where the signal starts to change (steps and the first corner of ramps) in (0, end].
+// Times where the signal starts to change (steps and the first corner of ramps) in (0, end).
 std::vector<double> signal_edges(const plant::Signal& s, double end_s);
 
 Metrics compute_metrics(const std::vector<RunSample>& samples, const std::vector<double>& soil_edges,

@@ -1,0 +1,139 @@
+// Telemetry: LCM messages (bridge/lcm/*.lcm, compiled by lcm-gen at build time) handed from the
+// real-time threads to a non-real-time publisher thread. The real-time side only copies a
+// fixed-size sample into a lock-free single-producer ring: it never blocks and never allocates;
+// when the ring is full the sample is dropped and counted. The publisher thread encodes and
+// writes to a sink: LCM over UDP multicast (daemons) or an LCM log file (offline mode), so every
+// mode's output is read by the same tools (lcm-logger, lcm-spy, `hil report`).
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <thread>
+#include <variant>
+#include <vector>
+
+#include "hil_lcm/ecu_state_t.hpp"
+#include "hil_lcm/plant_state_t.hpp"
+#include "hil_lcm/rt_stats_t.hpp"
+#include "hil_lcm/run_event_t.hpp"
+
+namespace lcm {
+class LCM;
+class LogFile;
+}  // namespace lcm
+
+namespace hil::bridge {
+
+// Channels (one per message type; rt stats per daemon).
+inline constexpr const char* kChannelPlant = "HIL_PLANT";
+inline constexpr const char* kChannelEcu = "HIL_ECU";
+inline constexpr const char* kChannelRtPlant = "HIL_RT_PLANT";
+inline constexpr const char* kChannelRtEcu = "HIL_RT_ECU";
+inline constexpr const char* kChannelEvents = "HIL_EVENTS";
+// Cannot leave the machine: ttl=0 keeps multicast on the host (it still needs a multicast route
+// on lo, e.g. inside a network namespace: docs/telemetry.md).
+inline constexpr const char* kDefaultLcmUrl = "udpm://239.255.76.67:7667?ttl=0";
+
+// A run event as the real-time side hands it over (fixed size; text truncated to 47 chars).
+struct EventSample {
+  std::int64_t utime = 0;
+  double t_s = 0.0;
+  std::int8_t kind = 0;
+  double value = 0.0;
+  std::array<char, 48> text{};
+  static EventSample make(double t_s, std::int8_t kind, double value, const char* text) noexcept {
+    EventSample e;
+    e.utime = static_cast<std::int64_t>(t_s * 1e6 + (t_s >= 0 ? 0.5 : -0.5));
+    e.t_s = t_s;
+    e.kind = kind;
+    e.value = value;
+    std::strncpy(e.text.data(), text != nullptr ? text : "", e.text.size() - 1);
+    return e;
+  }
+};
+
+using TelemetryItem = std::variant<hil_lcm::plant_state_t, hil_lcm::ecu_state_t, hil_lcm::rt_stats_t, EventSample>;
+
+// Where the publisher thread writes. Not real-time.
+class TelemetrySink {
+ public:
+  virtual ~TelemetrySink() = default;
+  virtual void write(const TelemetryItem& item) = 0;
+  virtual void flush() {}
+};
+
+// LCM over UDP multicast (or any LCM URL). Throws std::runtime_error if LCM cannot start.
+class LcmPublishSink final : public TelemetrySink {
+ public:
+  explicit LcmPublishSink(const std::string& url);
+  ~LcmPublishSink() override;
+  void write(const TelemetryItem& item) override;
+
+ private:
+  std::unique_ptr<lcm::LCM> lcm_;
+};
+
+// An LCM log file, in the format lcm-logger writes. Throws std::runtime_error if it cannot open.
+class LcmLogSink final : public TelemetrySink {
+ public:
+  explicit LcmLogSink(const std::string& path);
+  ~LcmLogSink() override;
+  void write(const TelemetryItem& item) override;
+  void flush() override;
+
+ private:
+  std::unique_ptr<lcm::LogFile> log_;
+  std::vector<std::uint8_t> buffer_;
+};
+
+// Single-producer single-consumer ring of TelemetryItem, capacity fixed at construction.
+class TelemetryRing {
+ public:
+  explicit TelemetryRing(std::size_t capacity);
+  bool try_push(const TelemetryItem& item) noexcept;  // producer
+  bool try_pop(TelemetryItem& item) noexcept;         // consumer
+  std::size_t capacity() const noexcept { return slots_.size(); }
+
+ private:
+  std::vector<TelemetryItem> slots_;
+  alignas(64) std::atomic<std::size_t> head_{0};  // next write (producer)
+  alignas(64) std::atomic<std::size_t> tail_{0};  // next read (consumer)
+};
+
+struct TelemetryCounters {
+  std::uint64_t offered = 0;
+  std::uint64_t dropped = 0;   // ring full at offer()
+  std::uint64_t written = 0;   // by the publisher thread
+  std::uint64_t write_errors = 0;
+};
+
+class TelemetryPublisher {
+ public:
+  enum class WhenFull { kDrop, kWait };  // kDrop for real-time producers; kWait for offline runs
+  // Starts the publisher thread. `sink` must outlive the publisher.
+  TelemetryPublisher(TelemetrySink& sink, std::size_t capacity = 4096, WhenFull when_full = WhenFull::kDrop);
+  ~TelemetryPublisher();  // stop()
+  TelemetryPublisher(const TelemetryPublisher&) = delete;
+  TelemetryPublisher& operator=(const TelemetryPublisher&) = delete;
+
+  // Real-time side: copies `item` into the ring; false (and counted) if it was full.
+  bool offer(const TelemetryItem& item) noexcept;
+  // Drains what is queued, flushes the sink and joins the thread.
+  void stop();
+  TelemetryCounters counters() const noexcept;
+
+ private:
+  void run();
+  TelemetrySink& sink_;
+  TelemetryRing ring_;
+  WhenFull when_full_;
+  std::atomic<bool> stopping_{false};
+  std::atomic<std::uint64_t> offered_{0}, dropped_{0}, written_{0}, errors_{0};
+  std::thread thread_;
+};
+
+}  // namespace hil::bridge

@@ -1,0 +1,161 @@
+#include "hil/bridge/telemetry.hpp"
+
+#include <lcm/lcm-cpp.hpp>
+
+#include <chrono>
+#include <stdexcept>
+#include <sys/time.h>
+
+namespace hil::bridge {
+namespace {
+
+constexpr auto kIdlePoll = std::chrono::milliseconds(1);
+
+hil_lcm::run_event_t to_message(const EventSample& e) {
+  hil_lcm::run_event_t m;
+  m.utime = e.utime;
+  m.t_s = e.t_s;
+  m.kind = e.kind;
+  m.value = e.value;
+  m.text = std::string(e.text.data());
+  return m;
+}
+
+// Channel and encoded bytes of an item.
+template <class F>
+void with_message(const TelemetryItem& item, F&& f) {
+  std::visit(
+      [&](const auto& v) {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, hil_lcm::plant_state_t>) {
+          f(kChannelPlant, v);
+        } else if constexpr (std::is_same_v<T, hil_lcm::ecu_state_t>) {
+          f(kChannelEcu, v);
+        } else if constexpr (std::is_same_v<T, hil_lcm::rt_stats_t>) {
+          f(v.source == 0 ? kChannelRtPlant : kChannelRtEcu, v);
+        } else {
+          f(kChannelEvents, to_message(v));
+        }
+      },
+      item);
+}
+
+std::int64_t wall_utime() {
+  timeval tv{};
+  gettimeofday(&tv, nullptr);
+  return static_cast<std::int64_t>(tv.tv_sec) * 1'000'000 + tv.tv_usec;
+}
+
+}  // namespace
+
+LcmPublishSink::LcmPublishSink(const std::string& url) : lcm_(std::make_unique<lcm::LCM>(url)) {
+  if (!lcm_->good()) {
+    throw std::runtime_error("LCM could not start on " + url +
+                             " (UDP multicast needs a multicast route, e.g. ip route add 224.0.0.0/4 dev lo)");
+  }
+}
+LcmPublishSink::~LcmPublishSink() = default;
+
+void LcmPublishSink::write(const TelemetryItem& item) {
+  with_message(item, [&](const char* channel, const auto& msg) {
+    if (lcm_->publish(channel, &msg) != 0) throw std::runtime_error("LCM publish failed");
+  });
+}
+
+LcmLogSink::LcmLogSink(const std::string& path) : log_(std::make_unique<lcm::LogFile>(path, "w")) {
+  if (!log_->good()) throw std::runtime_error(path + ": cannot open the LCM log for writing");
+}
+LcmLogSink::~LcmLogSink() { flush(); }
+
+void LcmLogSink::write(const TelemetryItem& item) {
+  with_message(item, [&](const char* channel, const auto& msg) {
+    const int n = msg.getEncodedSize();
+    buffer_.resize(static_cast<std::size_t>(n));
+    msg.encode(buffer_.data(), 0, n);
+    lcm::LogEvent ev;
+    ev.eventnum = 0;  // assigned by the log
+    ev.timestamp = wall_utime();
+    ev.channel = channel;
+    ev.datalen = n;
+    ev.data = buffer_.data();
+    if (log_->writeEvent(&ev) != 0) throw std::runtime_error("LCM log write failed");
+  });
+}
+
+void LcmLogSink::flush() {
+  if (log_ && log_->getFilePtr() != nullptr) std::fflush(log_->getFilePtr());
+}
+
+TelemetryRing::TelemetryRing(std::size_t capacity) : slots_(capacity + 1) {
+  if (capacity == 0) throw std::invalid_argument("telemetry ring capacity must be > 0");
+}
+
+bool TelemetryRing::try_push(const TelemetryItem& item) noexcept {
+  const std::size_t head = head_.load(std::memory_order_relaxed);
+  const std::size_t next = head + 1 == slots_.size() ? 0 : head + 1;
+  if (next == tail_.load(std::memory_order_acquire)) return false;
+  slots_[head] = item;  // trivially copyable alternatives: no allocation
+  head_.store(next, std::memory_order_release);
+  return true;
+}
+
+bool TelemetryRing::try_pop(TelemetryItem& item) noexcept {
+  const std::size_t tail = tail_.load(std::memory_order_relaxed);
+  if (tail == head_.load(std::memory_order_acquire)) return false;
+  item = slots_[tail];
+  tail_.store(tail + 1 == slots_.size() ? 0 : tail + 1, std::memory_order_release);
+  return true;
+}
+
+TelemetryPublisher::TelemetryPublisher(TelemetrySink& sink, std::size_t capacity, WhenFull when_full)
+    : sink_(sink), ring_(capacity), when_full_(when_full), thread_([this] { run(); }) {}
+
+TelemetryPublisher::~TelemetryPublisher() { stop(); }
+
+bool TelemetryPublisher::offer(const TelemetryItem& item) noexcept {
+  offered_.fetch_add(1, std::memory_order_relaxed);
+  while (!ring_.try_push(item)) {
+    if (when_full_ == WhenFull::kDrop) {
+      dropped_.fetch_add(1, std::memory_order_relaxed);
+      return false;
+    }
+    std::this_thread::yield();
+  }
+  return true;
+}
+
+void TelemetryPublisher::run() {
+  TelemetryItem item;
+  while (true) {
+    bool any = false;
+    while (ring_.try_pop(item)) {
+      any = true;
+      try {
+        sink_.write(item);
+        written_.fetch_add(1, std::memory_order_relaxed);
+      } catch (const std::exception&) {
+        errors_.fetch_add(1, std::memory_order_relaxed);
+      }
+    }
+    if (!any) {
+      if (stopping_.load(std::memory_order_acquire)) break;
+      std::this_thread::sleep_for(kIdlePoll);
+    }
+  }
+  try {
+    sink_.flush();
+  } catch (const std::exception&) {
+    errors_.fetch_add(1, std::memory_order_relaxed);
+  }
+}
+
+void TelemetryPublisher::stop() {
+  stopping_.store(true, std::memory_order_release);
+  if (thread_.joinable()) thread_.join();
+}
+
+TelemetryCounters TelemetryPublisher::counters() const noexcept {
+  return {offered_.load(), dropped_.load(), written_.load(), errors_.load()};
+}
+
+}  // namespace hil::bridge

@@ -1,0 +1,41 @@
+// Reading telemetry back from an LCM log (lcm-logger's, or the offline mode's): the run series
+// for the metrics, the scenario edges from the run events, and how much of the file was readable.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "hil/bridge/telemetry.hpp"
+#include "hil/tools/metrics.hpp"
+
+namespace hil::tools {
+
+struct TelemetryLog {
+  std::vector<hil_lcm::plant_state_t> plant;
+  std::vector<hil_lcm::ecu_state_t> ecu;
+  std::vector<hil_lcm::run_event_t> events;
+  std::vector<RunSample> samples;              // from plant, for compute_metrics
+  std::vector<double> soil_edges, target_edges;
+  std::string scenario, controller;            // from the run-start event
+  std::map<std::string, std::uint64_t> events_per_channel;
+  std::uint64_t events_read = 0;
+  std::uint64_t undecodable = 0;      // events whose payload did not decode as their channel's type
+  std::uint64_t missing_events = 0;   // gaps in the log's event numbers (corruption skipped over)
+  std::uintmax_t bytes_readable = 0;
+  std::uintmax_t file_size = 0;
+  bool has_run_end = false;
+  bool complete() const noexcept {
+    return bytes_readable == file_size && undecodable == 0 && missing_events == 0 && has_run_end;
+  }
+  std::string describe() const;  // one line: what was readable
+};
+
+// Throws config::ConfigError if the file does not exist or is not an LCM log at all.
+TelemetryLog read_telemetry_log(const std::string& path);
+
+// Run-event helpers for writers.
+void offer_run_start(bridge::TelemetryPublisher& p, const std::string& scenario, const std::string& controller);
+
+}  // namespace hil::tools

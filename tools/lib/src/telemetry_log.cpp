@@ -1,0 +1,85 @@
+#include "hil/tools/telemetry_log.hpp"
+
+#include <lcm/lcm-cpp.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include "hil/config/toml_reader.hpp"
+
+namespace hil::tools {
+
+std::string TelemetryLog::describe() const {
+  std::ostringstream o;
+  o << events_read << " events (";
+  bool first = true;
+  for (const auto& [c, n] : events_per_channel) {
+    o << (first ? "" : ", ") << c << " " << n;
+    first = false;
+  }
+  o << "), " << bytes_readable << " of " << file_size << " bytes readable";
+  if (undecodable) o << ", " << undecodable << " undecodable";
+  if (missing_events) o << ", " << missing_events << " events missing (corrupt bytes skipped)";
+  if (bytes_readable < file_size) o << ": the log is truncated or corrupted after that point";
+  if (!has_run_end) o << "; no run-end event (the recording stopped early)";
+  return o.str();
+}
+
+void offer_run_start(bridge::TelemetryPublisher& p, const std::string& scenario, const std::string& controller) {
+  const std::string text = scenario + "/" + controller;
+  p.offer(bridge::EventSample::make(0.0, hil_lcm::run_event_t::RUN_START, 0.0, text.c_str()));
+}
+
+TelemetryLog read_telemetry_log(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) throw config::ConfigError(path + ": no such file");
+  TelemetryLog log;
+  log.file_size = std::filesystem::file_size(path);
+  lcm::LogFile f(path, "r");
+  if (!f.good()) throw config::ConfigError(path + ": cannot open as an LCM log");
+  std::int64_t last_num = -1;
+  std::FILE* fp = f.getFilePtr();
+  while (const lcm::LogEvent* ev = f.readNextEvent()) {
+    ++log.events_read;
+    // Where the last complete event ends (a partial event at the end is consumed, not read).
+    if (fp != nullptr) {
+      const long pos = std::ftell(fp);
+      if (pos >= 0) log.bytes_readable = static_cast<std::uintmax_t>(pos);
+    }
+    ++log.events_per_channel[ev->channel];
+    if (last_num >= 0 && ev->eventnum > last_num + 1) log.missing_events += static_cast<std::uint64_t>(ev->eventnum - last_num - 1);
+    last_num = ev->eventnum;
+    const auto decode = [&](auto& msg) { return msg.decode(ev->data, 0, ev->datalen) == ev->datalen; };
+    if (ev->channel == bridge::kChannelPlant) {
+      hil_lcm::plant_state_t m{};
+      if (!decode(m)) { ++log.undecodable; continue; }
+      log.plant.push_back(m);
+      log.samples.push_back({m.t_s, m.slip, m.target_slip, m.depth_m, m.stroke_m, m.draft_N, m.pressure_Pa,
+                             m.soil_k_N_per_m2, m.valve_V});
+    } else if (ev->channel == bridge::kChannelEcu) {
+      hil_lcm::ecu_state_t m{};
+      if (!decode(m)) { ++log.undecodable; continue; }
+      log.ecu.push_back(m);
+    } else if (ev->channel == bridge::kChannelEvents) {
+      hil_lcm::run_event_t m{};
+      if (!decode(m)) { ++log.undecodable; continue; }
+      if (m.kind == hil_lcm::run_event_t::SOIL_EDGE) log.soil_edges.push_back(m.t_s);
+      if (m.kind == hil_lcm::run_event_t::TARGET_EDGE) log.target_edges.push_back(m.t_s);
+      if (m.kind == hil_lcm::run_event_t::RUN_END) log.has_run_end = true;
+      if (m.kind == hil_lcm::run_event_t::RUN_START) {
+        const auto slash = m.text.find('/');
+        log.scenario = m.text.substr(0, slash);
+        log.controller = slash == std::string::npos ? "" : m.text.substr(slash + 1);
+      }
+      log.events.push_back(m);
+    }
+  }
+  if (log.bytes_readable > log.file_size) log.bytes_readable = log.file_size;
+  if (log.events_read == 0 && log.file_size > 0) {
+    throw config::ConfigError(path + ": not an LCM log (no event readable in " + std::to_string(log.file_size) +
+                              " bytes)");
+  }
+  return log;
+}
+
+}  // namespace hil::tools
