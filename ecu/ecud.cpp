@@ -10,6 +10,8 @@
 #include <fstream>
 #include <unistd.h>
 
+#include <memory>
+
 #include "hil/bridge/socket_can_bus.hpp"
 #include "hil/config/ecu_config.hpp"
 #include "hil/ecu/node.hpp"
@@ -24,6 +26,8 @@ void on_signal(int) { g_stop = 1; }
 
 struct Options {
   std::string can = "vcan0", plant, ecu, controller = "smc", summary, overrun = "log", ready_file;
+  std::string lcm_url = hil::bridge::kDefaultLcmUrl;
+  bool telemetry = true;
   double target = 0.2, max_run_s = 0.0;
   bool lockstep = false, mlock = false, disabled = false;
   int priority = 0, cpu = -1;
@@ -42,6 +46,16 @@ int run(const Options& o) {
   bridge::SocketCanBus bus(o.can, {});
   ecu::EcuNode node(bus, controllers.raw, settings, 0);
 
+  std::unique_ptr<bridge::LcmPublishSink> sink;
+  std::unique_ptr<bridge::TelemetryPublisher> pub;
+  if (o.telemetry) {
+    try {
+      sink = std::make_unique<bridge::LcmPublishSink>(o.lcm_url);
+      pub = std::make_unique<bridge::TelemetryPublisher>(*sink, 8192);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "ecud: warning: telemetry off: %s\n", e.what());
+    }
+  }
   tools::apply_realtime_setup({o.mlock, o.priority, o.cpu}, "ecud", stderr);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -65,6 +79,7 @@ int run(const Options& o) {
       }
       if (node.receive(lockstep_periods * period_ns)) {
         node.run_period(lockstep_periods * period_ns);
+        if (pub) pub->offer(node.telemetry_sample(lockstep_periods * period_ns));
         ++lockstep_periods;
       }
       continue;
@@ -73,11 +88,31 @@ int run(const Options& o) {
     const std::int64_t wake = tools::monotonic_ns();
     node.receive(wake - t0);
     node.run_period(wake - t0);
-    if (!timing.record(deadline, wake, tools::monotonic_ns(), period_ns, overrun)) {
+    const std::int64_t done = tools::monotonic_ns();
+    if (pub) {
+      pub->offer(node.telemetry_sample(wake - t0));
+      hil_lcm::rt_stats_t st{};
+      st.utime = (wake - t0) / 1000;
+      st.source = 1;
+      st.ticks = static_cast<std::int64_t>(timing.execution.count()) + 1;
+      st.execution_us_max = static_cast<float>(static_cast<double>(done - wake) / 1e3);
+      st.latency_us_max = static_cast<float>(static_cast<double>(wake - deadline) / 1e3);
+      st.overruns = static_cast<std::int64_t>(timing.overruns);
+      st.telemetry_dropped = static_cast<std::int64_t>(pub->counters().dropped);
+      pub->offer(st);
+    }
+    if (!timing.record(deadline, wake, done, period_ns, overrun)) {
       stopped_by_policy = true;
       break;
     }
     deadline += period_ns;
+  }
+  if (pub) {
+    pub->stop();
+    const auto tc = pub->counters();
+    std::fprintf(stderr, "ecud: telemetry on %s: %llu samples offered, %llu dropped by the hand-off, %llu published\n",
+                 o.lcm_url.c_str(), static_cast<unsigned long long>(tc.offered),
+                 static_cast<unsigned long long>(tc.dropped), static_cast<unsigned long long>(tc.written));
   }
   const auto& c = node.counters();
   if (!o.lockstep) timing.print(stderr, "ecud", ecu_cfg.period_s * 1e3);
@@ -124,6 +159,8 @@ int main(int argc, char** argv) {
   app.add_option("--cpu", o.cpu, "pin to this CPU");
   app.add_option("--summary-json", o.summary, "write counters and timing here at exit");
   app.add_option("--ready-file", o.ready_file, "write this file once the bus is open (for orchestration)");
+  app.add_option("--lcm-url", o.lcm_url, "LCM URL of the telemetry")->capture_default_str();
+  app.add_flag("!--no-telemetry", o.telemetry, "do not publish LCM telemetry");
   CLI11_PARSE(app, argc, argv);
   try {
     return run(o);

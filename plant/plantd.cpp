@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 #include <csignal>
 #include <cstdio>
+#include <algorithm>
 #include <fstream>
 #include <memory>
 #include <optional>
@@ -12,7 +13,9 @@
 #include "hil/bridge/socket_can_bus.hpp"
 #include "hil/config/ecu_config.hpp"
 #include "hil/plant/node.hpp"
+#include "hil/tools/closed_loop.hpp"
 #include "hil/tools/host_node.hpp"
+#include "hil/tools/telemetry_log.hpp"
 #include "hil/tools/metrics.hpp"
 #include "hil/tools/plant_session.hpp"
 #include "hil/tools/realtime.hpp"
@@ -25,8 +28,9 @@ void on_signal(int) { g_stop = 1; }
 
 struct Options {
   std::string can = "vcan0", plant, scenario, csv, summary, overrun = "log", controller = "smc";
-  double duration_s = 0.0, control_period_s = 0.01, lockstep_timeout_s = 2.0;
-  bool lockstep = false, drive_target = true, mlock = false;
+  std::string lcm_url = hil::bridge::kDefaultLcmUrl;
+  double duration_s = 0.0, control_period_s = 0.01, lockstep_timeout_s = 2.0, telemetry_hz = 100.0;
+  bool lockstep = false, drive_target = true, mlock = false, telemetry = true;
   int priority = 0, cpu = -1;
 };
 
@@ -50,6 +54,25 @@ int run(const Options& o) {
   std::vector<tools::RunSample> samples;
   samples.reserve(static_cast<std::size_t>(periods) + 1);
 
+  // Telemetry through a non-real-time publisher thread; without multicast the run goes on unrecorded.
+  std::unique_ptr<bridge::LcmPublishSink> sink;
+  std::unique_ptr<bridge::TelemetryPublisher> pub;
+  if (o.telemetry) {
+    try {
+      sink = std::make_unique<bridge::LcmPublishSink>(o.lcm_url);
+      pub = std::make_unique<bridge::TelemetryPublisher>(*sink, 8192);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "plantd: warning: telemetry off: %s\n", e.what());
+    }
+  }
+  const auto telemetry_every = std::max<std::int64_t>(1, std::llround(1.0 / (o.telemetry_hz * tick_s)));
+  tools::EdgeEvents soil_events(tools::signal_edges(session.soil(), scenario.duration_s),
+                                hil_lcm::run_event_t::SOIL_EDGE, session.soil());
+  tools::EdgeEvents target_events(tools::signal_edges(session.target_slip(), scenario.duration_s),
+                                  hil_lcm::run_event_t::TARGET_EDGE, session.target_slip());
+  if (pub) tools::offer_run_start(*pub, scenario.name, o.controller);
+  std::int64_t period_exec_max_ns = 0, period_latency_max_ns = 0;  // over the current period
+  plant::WorkCounters last_work{};
   tools::apply_realtime_setup({o.mlock, o.priority, o.cpu}, "plantd", stderr);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -94,15 +117,49 @@ int run(const Options& o) {
         samples.push_back({t, out.slip, target, out.depth_m, out.stroke_m, out.draft_N, out.pressure_Pa,
                            integ.soil_k_N_per_m2(), integ.valve_voltage_V()});
       }
+      if (pub && integ.tick() % telemetry_every == 0) {
+        pub->offer(node.telemetry_sample(session.target_slip().value(integ.time_s())));
+        const double t_mid = integ.time_s() + 0.5 * tick_s * static_cast<double>(telemetry_every);
+        soil_events.offer_until(*pub, t_mid);
+        target_events.offer_until(*pub, t_mid);
+      }
       node.step();
       if (!o.lockstep) {
-        if (!timing.record(deadline, wake, tools::monotonic_ns(), tick_ns, overrun)) {
+        const std::int64_t end = tools::monotonic_ns();
+        period_exec_max_ns = std::max(period_exec_max_ns, end - wake);
+        period_latency_max_ns = std::max(period_latency_max_ns, wake - deadline);
+        if (!timing.record(deadline, wake, end, tick_ns, overrun)) {
           stopped_by_policy = true;
           g_stop = 1;
         }
         deadline += tick_ns;
       }
     }
+    if (pub) {  // per period: integrator work and timing since the last one
+      const auto& w = integ.total_work();
+      hil_lcm::rt_stats_t st{};
+      st.utime = static_cast<std::int64_t>(integ.time_s() * 1e6 + 0.5);
+      st.source = 0;
+      st.ticks = integ.tick();
+      st.execution_us_max = static_cast<float>(static_cast<double>(period_exec_max_ns) / 1e3);
+      st.latency_us_max = static_cast<float>(static_cast<double>(period_latency_max_ns) / 1e3);
+      st.overruns = static_cast<std::int64_t>(timing.overruns);
+      st.cvode_steps = static_cast<std::int32_t>(w.steps - last_work.steps);
+      st.cvode_rhs_evals = static_cast<std::int32_t>(w.rhs_evals - last_work.rhs_evals);
+      st.cvode_jacobian_evals = static_cast<std::int32_t>(w.jacobian_evals - last_work.jacobian_evals);
+      st.telemetry_dropped = static_cast<std::int64_t>(pub->counters().dropped);
+      last_work = w;
+      pub->offer(st);
+      period_exec_max_ns = period_latency_max_ns = 0;
+    }
+  }
+  if (pub) {
+    pub->offer(bridge::EventSample::make(integ.time_s(), hil_lcm::run_event_t::RUN_END, 0.0, ""));
+    pub->stop();
+    const auto tc = pub->counters();
+    std::fprintf(stderr, "plantd: telemetry on %s: %llu samples offered, %llu dropped by the hand-off, %llu published\n",
+                 o.lcm_url.c_str(), static_cast<unsigned long long>(tc.offered),
+                 static_cast<unsigned long long>(tc.dropped), static_cast<unsigned long long>(tc.written));
   }
   const auto& c = node.counters();
   if (!o.lockstep) timing.print(stderr, "plantd", tick_s * 1e3);
@@ -157,6 +214,9 @@ int main(int argc, char** argv) {
   app.add_option("--cpu", o.cpu, "pin to this CPU");
   app.add_option("--csv", o.csv, "write the control-period series here at exit");
   app.add_option("--summary-json", o.summary, "write counters and timing here at exit");
+  app.add_option("--lcm-url", o.lcm_url, "LCM URL of the telemetry")->capture_default_str();
+  app.add_option("--telemetry-rate", o.telemetry_hz, "plant samples per second")->capture_default_str();
+  app.add_flag("!--no-telemetry", o.telemetry, "do not publish LCM telemetry");
   CLI11_PARSE(app, argc, argv);
   try {
     return run(o);

@@ -48,7 +48,10 @@ std::int64_t wall_utime() {
 
 }  // namespace
 
-LcmPublishSink::LcmPublishSink(const std::string& url) : lcm_(std::make_unique<lcm::LCM>(url)) {
+LcmPublishSink::LcmPublishSink(const std::string& url, double max_messages_per_s)
+    : lcm_(std::make_unique<lcm::LCM>(url)),
+      interval_s_(max_messages_per_s > 0.0 ? 1.0 / max_messages_per_s : 0.0),
+      next_(std::chrono::steady_clock::now()) {
   if (!lcm_->good()) {
     throw std::runtime_error("LCM could not start on " + url +
                              " (UDP multicast needs a multicast route, e.g. ip route add 224.0.0.0/4 dev lo)");
@@ -57,6 +60,10 @@ LcmPublishSink::LcmPublishSink(const std::string& url) : lcm_(std::make_unique<l
 LcmPublishSink::~LcmPublishSink() = default;
 
 void LcmPublishSink::write(const TelemetryItem& item) {
+  if (interval_s_ > 0.0) {
+    next_ += std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(interval_s_));
+    std::this_thread::sleep_until(next_);
+  }
   with_message(item, [&](const char* channel, const auto& msg) {
     if (lcm_->publish(channel, &msg) != 0) throw std::runtime_error("LCM publish failed");
   });

@@ -13,7 +13,8 @@ namespace hil::cli {
 
 void add_offline_command(CLI::App& app) {
   struct Options {
-    std::string plant, ecu, scenario, controller = "smc", csv, lcm_log;
+    std::string plant, ecu, scenario, controller = "smc", csv, lcm_log, lcm_url;
+    double publish_rate = 1000.0;
     bool json = false;
   };
   auto o = std::make_shared<Options>();
@@ -28,13 +29,18 @@ void add_offline_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--csv", o->csv, "write the control-period time series here");
   cmd->add_option("--lcm-log", o->lcm_log, "write the telemetry (the daemons' LCM messages) to this LCM log");
+  cmd->add_option("--lcm-url", o->lcm_url, "or publish it on this LCM URL (e.g. " + std::string(bridge::kDefaultLcmUrl) + ")")
+      ->excludes("--lcm-log");
+  cmd->add_option("--publish-rate", o->publish_rate, "messages per second when publishing (paced for loggers)")
+      ->capture_default_str();
   cmd->add_flag("--json", o->json, "print the metrics as JSON");
   cmd->callback([o] {
     const auto plant_cfg = config::load_plant_config(o->plant);
     const auto ecu_cfg = config::load_ecu_config(o->ecu);
     const auto scenario = config::load_scenario(o->scenario);
-    std::unique_ptr<bridge::LcmLogSink> sink;
+    std::unique_ptr<bridge::TelemetrySink> sink;
     if (!o->lcm_log.empty()) sink = std::make_unique<bridge::LcmLogSink>(o->lcm_log);
+    if (!o->lcm_url.empty()) sink = std::make_unique<bridge::LcmPublishSink>(o->lcm_url, o->publish_rate);
     const auto r = tools::run_offline(plant_cfg, ecu_cfg, scenario, o->controller, {}, sink.get());
     const auto m = tools::compute_metrics(r.samples, r.soil_edges, r.target_edges, tools::MetricsSettings{});
     if (!o->csv.empty()) tools::write_run_csv(o->csv, r);

@@ -85,7 +85,7 @@ void add_report_command(CLI::App& app) {
     tools::write_run_csv((out / ("run_" + label + ".csv")).string(), r);
     write_plant_state_csv(out / "plant_state.csv", log);
     write_ecu_state_csv(out / "ecu_state.csv", log);
-    const std::string json = tools::metrics_json(m, label, log.scenario);
+    const std::string json = tools::metrics_json(m, log.controller.empty() ? label : log.controller, log.scenario);
     std::ofstream(out / "metrics.json") << json << "\n";
     if (o->json) {
       std::printf("%s\n", json.c_str());

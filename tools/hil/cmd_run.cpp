@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cstring>
 #include <csignal>
+#include <cstdlib>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
@@ -20,7 +21,9 @@
 #include "commands.hpp"
 #include "hil/bridge/socket_can_bus.hpp"
 #include "hil/config/ecu_config.hpp"
+#include "hil/bridge/telemetry.hpp"
 #include "hil/tools/report.hpp"
+#include "hil/tools/telemetry_log.hpp"
 
 extern char** environ;
 
@@ -72,8 +75,8 @@ void print_tail(const std::filesystem::path& log, std::FILE* out) {
 void add_run_command(CLI::App& app) {
   struct Options {
     std::string can = "vcan0", scenario, controller = "smc", plant, ecu, out, overrun = "log";
-    std::string plantd = HIL_PLANTD_PATH, ecud = HIL_ECUD_PATH;
-    bool lockstep = false, json = false, mlock = false;
+    std::string plantd = HIL_PLANTD_PATH, ecud = HIL_ECUD_PATH, lcm_url = bridge::kDefaultLcmUrl;
+    bool lockstep = false, json = false, mlock = false, record = true;
     double duration_s = 0.0;
     int priority = 0;
   };
@@ -96,6 +99,8 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--rt-priority", o->priority, "SCHED_FIFO priority of the daemons (0: normal)");
   cmd->add_option("--plantd", o->plantd, "plantd binary")->capture_default_str();
   cmd->add_option("--ecud", o->ecud, "ecud binary")->capture_default_str();
+  cmd->add_option("--lcm-url", o->lcm_url, "LCM URL of the telemetry (recorded by lcm-logger)")->capture_default_str();
+  cmd->add_flag("!--no-record", o->record, "do not start lcm-logger and candump");
   cmd->callback([o] {
     std::string reason;
     if (!bridge::SocketCanBus::is_available(o->can, &reason)) {
@@ -136,6 +141,8 @@ void add_run_command(CLI::App& app) {
                                        "--summary-json", (dir / "plantd_summary.json").string(),
                                        "--duration", std::to_string(scenario.duration_s)};
     for (auto* v : {&ecud, &plantd}) {
+      v->push_back("--lcm-url");
+      v->push_back(o->lcm_url);
       if (o->lockstep) v->push_back("--lockstep");
       if (o->mlock) v->push_back("--mlockall");
       if (o->priority > 0) {
@@ -145,6 +152,29 @@ void add_run_command(CLI::App& app) {
     }
     std::fprintf(stderr, "hil run: %s with %s on %s (%s), run folder %s\n", scenario.name.c_str(), o->controller.c_str(),
                  o->can.c_str(), o->lockstep ? "lockstep" : "real time", dir.c_str());
+    // The recorders: lcm-logger (the telemetry) and candump -l (the bus), both into the run folder.
+    std::vector<pid_t> recorders;
+    if (o->record) {
+      const auto which = [](const char* prog) { return std::system((std::string("command -v ") + prog + " >/dev/null 2>&1").c_str()) == 0; };
+      if (which("lcm-logger")) {
+        recorders.push_back(spawn({"/usr/bin/env", "lcm-logger", "-f", "--lcm-url=" + o->lcm_url,
+                                   (dir / "telemetry.lcm").string()}, dir / "lcm-logger.log"));
+      } else {
+        std::fprintf(stderr, "hil run: warning: lcm-logger not found (apt-get install liblcm-bin): no telemetry log\n");
+      }
+      if (which("candump")) {
+        recorders.push_back(spawn({"/bin/sh", "-c", "cd '" + dir.string() + "' && exec candump -l -r 4194304 " + o->can},
+                                  dir / "candump.stderr"));
+      } else {
+        std::fprintf(stderr, "hil run: warning: candump not found (apt-get install can-utils): no CAN log\n");
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let them subscribe
+    }
+    const auto stop_recorders = [&] {
+      std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the last messages in flight
+      for (pid_t p : recorders) kill(p, SIGINT);
+      for (pid_t p : recorders) wait_child(p, {});
+    };
     std::filesystem::remove(dir / "ecud.ready");
     const pid_t ecu_pid = spawn(ecud, dir / "ecud.log");
     // The plant starts once the ECU listens (else the first sensor frames go unanswered).
@@ -154,6 +184,7 @@ void add_run_command(CLI::App& app) {
       if (waitpid(ecu_pid, &status, WNOHANG) == ecu_pid || g_interrupted ||
           std::chrono::steady_clock::now() > ready_deadline) {
         kill(ecu_pid, SIGTERM);
+        stop_recorders();
         std::fprintf(stderr, "hil run: ecud did not come up; its log:\n");
         print_tail(dir / "ecud.log", stderr);
         throw CommandResult(1);
@@ -164,19 +195,39 @@ void add_run_command(CLI::App& app) {
     const int plant_rc = wait_child(plant_pid, {ecu_pid});
     kill(ecu_pid, SIGTERM);
     const int ecu_rc = wait_child(ecu_pid, {});
+    stop_recorders();
     std::fprintf(stderr, "hil run: plantd exited %d, ecud exited %d\n", plant_rc, ecu_rc);
     std::fprintf(stderr, "plantd log:\n");
     print_tail(dir / "plantd.log", stderr);
     std::fprintf(stderr, "ecud log:\n");
     print_tail(dir / "ecud.log", stderr);
-    if (!std::filesystem::exists(dir / "plant.csv")) {
-      std::fprintf(stderr, "hil run: plantd wrote no series (see %s)\n", (dir / "plantd.log").c_str());
-      throw CommandResult(plant_rc != 0 ? plant_rc : 1);
+    // Metrics from the recorded telemetry (the same code as `hil report`); plantd's own series is
+    // the fallback where multicast was not available.
+    tools::Metrics m{};
+    bool from_log = false;
+    if (std::filesystem::exists(dir / "telemetry.lcm")) {
+      try {
+        const auto log = tools::read_telemetry_log((dir / "telemetry.lcm").string());
+        std::fprintf(stderr, "hil run: telemetry.lcm: %s\n", log.describe().c_str());
+        if (!log.samples.empty()) {
+          m = tools::compute_metrics(log.samples, log.soil_edges, log.target_edges, tools::MetricsSettings{});
+          from_log = true;
+        }
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "hil run: telemetry.lcm unreadable: %s\n", e.what());
+      }
     }
-    const auto samples = tools::read_run_csv((dir / "plant.csv").string());
-    const plant::Signal soil(scenario.soil_k, scenario.duration_s), target(scenario.target_slip, scenario.duration_s);
-    const auto m = tools::compute_metrics(samples, tools::signal_edges(soil, scenario.duration_s),
-                                          tools::signal_edges(target, scenario.duration_s), tools::MetricsSettings{});
+    if (!from_log) {
+      if (!std::filesystem::exists(dir / "plant.csv")) {
+        std::fprintf(stderr, "hil run: plantd wrote no series (see %s)\n", (dir / "plantd.log").c_str());
+        throw CommandResult(plant_rc != 0 ? plant_rc : 1);
+      }
+      std::fprintf(stderr, "hil run: metrics from plantd's series (plant.csv): no telemetry was recorded\n");
+      const auto samples = tools::read_run_csv((dir / "plant.csv").string());
+      const plant::Signal soil(scenario.soil_k, scenario.duration_s), target(scenario.target_slip, scenario.duration_s);
+      m = tools::compute_metrics(samples, tools::signal_edges(soil, scenario.duration_s),
+                                 tools::signal_edges(target, scenario.duration_s), tools::MetricsSettings{});
+    }
     const std::string json = tools::metrics_json(m, o->controller, scenario.name);
     std::ofstream(dir / "metrics.json") << json << "\n";
     if (o->json) {

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <cstring>
 #include <memory>
@@ -67,14 +68,18 @@ class TelemetrySink {
 };
 
 // LCM over UDP multicast (or any LCM URL). Throws std::runtime_error if LCM cannot start.
+// `max_messages_per_s` > 0 paces the writes (an unpaced burst overflows a logger's socket buffer;
+// the daemons are paced by their tick and need none).
 class LcmPublishSink final : public TelemetrySink {
  public:
-  explicit LcmPublishSink(const std::string& url);
+  explicit LcmPublishSink(const std::string& url, double max_messages_per_s = 0.0);
   ~LcmPublishSink() override;
   void write(const TelemetryItem& item) override;
 
  private:
   std::unique_ptr<lcm::LCM> lcm_;
+  double interval_s_;
+  std::chrono::steady_clock::time_point next_{};
 };
 
 // An LCM log file, in the format lcm-logger writes. Throws std::runtime_error if it cannot open.
