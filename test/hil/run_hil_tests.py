@@ -2,8 +2,10 @@
 """HIL tests on real SocketCAN (ctest label `hil`): plantd and ecud as separate processes on vcan0.
 
   1. lockstep runs give exactly the offline results (series bit for bit, metrics equal),
-     for both paper experiments (30 s, the paper's HIL duration) and both controllers;
-  2. the frames recorded with `candump -L` decode with the DBC (cantools, an independent DBC tool)
+     for both paper experiments (30 s, the paper's HIL duration) and both controllers; the run
+     folder holds the LCM log (lcm-logger), the CAN log (candump -l), the configs and the metrics,
+     and `hil report` on it gives the same metrics (publish -> lcm-logger -> report);
+  2. the frames `hil run` recorded with `candump -l` decode with the DBC (cantools, an independent DBC tool)
      to the values the plant published;
   3. real-time runs stay within the overrun policy and rank SMC ahead of the fuzzy PID, as offline;
      the timing summary is printed (inside the emulated guest it is an emulated figure);
@@ -15,6 +17,7 @@ usage: run_hil_tests.py BUILD_DIR SOURCE_DIR [VENV_PYTHON]
 """
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -69,27 +72,11 @@ def test_lockstep_equals_offline():
         for controller in ("smc", "fuzzy-pid"):
             tag = f"{scenario}/{controller}"
             out = os.path.join(OUT, f"lockstep-{scenario}-{controller}")
-            candump = None
-            log = os.path.join(out, "candump.log")
-            os.makedirs(out, exist_ok=True)
-            if scenario.startswith("paper_a") and controller == "smc":
-                # candump -l writes candump-<date>.log into its working directory; a 4 MiB socket
-                # buffer keeps it from dropping frames while the emulated CPUs are busy.
-                for old in os.listdir(out):
-                    if old.startswith("candump-"):
-                        os.remove(os.path.join(out, old))
-                candump = subprocess.Popen(["candump", "-l", "-r", "4194304", IFACE], cwd=out,
-                                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-                time.sleep(0.3)
+            shutil.rmtree(out, ignore_errors=True)  # a fresh run folder (no stale logs)
+            check_log = scenario.startswith("paper_a") and controller == "smc"
             t0 = time.time()
             p = hil_run(scenario, controller, out, lockstep=True)
             wall = time.time() - t0
-            if candump:
-                time.sleep(0.3)
-                candump.send_signal(signal.SIGINT)
-                candump.wait(timeout=10)
-                logs = [f for f in os.listdir(out) if f.startswith("candump-")]
-                log = os.path.join(out, logs[0]) if logs else log
             if not check(f"lockstep run {tag}", p.returncode == 0, f"exit {p.returncode}, {wall:.1f} s wall"):
                 continue
             hil_m = json.loads(p.stdout.strip().splitlines()[-1])
@@ -105,8 +92,20 @@ def test_lockstep_equals_offline():
                     "stroke_cm_min", "stroke_cm_max", "draft_N_min", "draft_N_max"]
             check(f"lockstep metrics == offline metrics {tag}", all(hil_m[k] == off_m[k] for k in keys),
                   f"mad {hil_m['mad']:.6f} / {off_m['mad']:.6f}")
-            if candump:
-                check_candump(log, os.path.join(out, "plant.csv"))
+            # The run folder: what `hil run` recorded, enough to re-analyse and re-run the run.
+            have = set(os.listdir(out))
+            logs = sorted(f for f in have if f.startswith("candump-"))
+            needed = {"telemetry.lcm", "plant.csv", "metrics.json", "scenario.toml", "plant.toml", "ecu.toml",
+                      "plantd.log", "ecud.log"}
+            check(f"run folder complete {tag}", needed <= have and bool(logs), f"missing {sorted(needed - have)}"
+                  + ("" if logs else ", no candump log"))
+            r = run([HIL, "report", out, "--json", "--no-plots"], timeout=300)
+            rep = json.loads(r.stdout.strip().splitlines()[-1]) if r.stdout.strip() else {}
+            check(f"hil report of the run folder == offline metrics {tag}",
+                  r.returncode == 0 and all(rep.get(k) == off_m[k] for k in keys),
+                  (r.stderr.strip().splitlines() or [""])[0][:200])
+            if check_log and logs:
+                check_candump(os.path.join(out, logs[0]), os.path.join(out, "plant.csv"))
 
 
 def check_candump(log, plant_csv):

@@ -13,3 +13,14 @@ add_executable(test_closed_loop test_closed_loop.cpp)
 target_compile_definitions(test_closed_loop PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")
 target_link_libraries(test_closed_loop PRIVATE hil_tools GTest::gtest_main hil_warnings)
 gtest_discover_tests(test_closed_loop PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60)
+
+add_executable(test_telemetry_log test_telemetry_log.cpp)
+target_compile_definitions(test_telemetry_log PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")
+target_link_libraries(test_telemetry_log PRIVATE hil_tools GTest::gtest_main hil_warnings)
+gtest_discover_tests(test_telemetry_log PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# LCM over UDP multicast, inside a private network namespace the test creates (root).
+add_test(NAME lcm_udp_record_and_report
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_lcm_udp.py $<TARGET_FILE:hil>
+          ${HIL_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/lcm_udp)
+set_tests_properties(lcm_udp_record_and_report PROPERTIES LABELS integration SKIP_RETURN_CODE 77 TIMEOUT 300)

@@ -1,0 +1,93 @@
+// Telemetry logs: the offline mode's LCM log read back gives the in-process metrics exactly; a
+// truncated or corrupted log is reported as such, never a crash.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <unistd.h>
+
+#include "hil/config/ecu_config.hpp"
+#include "hil/tools/closed_loop.hpp"
+#include "hil/tools/telemetry_log.hpp"
+#include "../plant/plant_fixture.hpp"
+
+namespace hil {
+namespace {
+
+// Per-process names: ctest runs these tests in parallel processes.
+std::filesystem::path tmp(const std::string& name) {
+  return std::filesystem::temp_directory_path() / (std::to_string(::getpid()) + "_" + name);
+}
+
+struct Recorded {
+  tools::Metrics in_process;
+  std::filesystem::path log;
+};
+
+const Recorded& recorded() {
+  static const Recorded r = [] {
+    Recorded x;
+    x.log = tmp("hil_test_telemetry.lcm");
+    const auto scenario = test::scenario("paper_b_target_pulse_30s");
+    {
+      bridge::LcmLogSink sink(x.log.string());
+      const auto run = tools::run_offline(test::plant_config(),
+                                          config::load_ecu_config(test::config_dir() / "ecu.toml"), scenario,
+                                          "smc", {}, &sink);
+      x.in_process = tools::compute_metrics(run.samples, run.soil_edges, run.target_edges, tools::MetricsSettings{});
+    }
+    return x;
+  }();
+  return r;
+}
+
+TEST(TelemetryLog, OfflineLogGivesTheInProcessMetricsExactly) {
+  const auto& r = recorded();
+  const auto log = tools::read_telemetry_log(r.log.string());
+  EXPECT_TRUE(log.complete()) << log.describe();
+  EXPECT_EQ(log.scenario, "paper_b_target_pulse_30s");
+  EXPECT_EQ(log.controller, "smc");
+  EXPECT_EQ(log.plant.size(), 3000u);
+  EXPECT_EQ(log.ecu.size(), 3000u);
+  EXPECT_EQ(log.target_edges.size(), 5u);
+  const auto m = tools::compute_metrics(log.samples, log.soil_edges, log.target_edges, tools::MetricsSettings{});
+  EXPECT_EQ(tools::metrics_json(m, "smc", "x"), tools::metrics_json(r.in_process, "smc", "x"));
+}
+
+TEST(TelemetryLog, TruncatedLogIsReportedWithWhatWasReadable) {
+  const auto& r = recorded();
+  std::ifstream in(r.log, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto cut = tmp("hil_test_truncated.lcm");
+  std::ofstream(cut, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size() / 3 + 17));
+  const auto log = tools::read_telemetry_log(cut.string());
+  EXPECT_FALSE(log.complete());
+  EXPECT_FALSE(log.has_run_end);
+  EXPECT_LT(log.bytes_readable, log.file_size);
+  EXPECT_GT(log.plant.size(), 500u);
+  EXPECT_LT(log.plant.size(), 1500u);
+  EXPECT_NE(log.describe().find("truncated or corrupted"), std::string::npos) << log.describe();
+}
+
+TEST(TelemetryLog, CorruptedBytesAreReportedNotFatal) {
+  const auto& r = recorded();
+  std::ifstream in(r.log, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (std::size_t i = bytes.size() / 2; i < bytes.size() / 2 + 300; ++i) bytes[i] = static_cast<char>(bytes[i] ^ 0x5A);
+  const auto bad = tmp("hil_test_corrupted.lcm");
+  std::ofstream(bad, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  const auto log = tools::read_telemetry_log(bad.string());
+  EXPECT_FALSE(log.complete()) << log.describe();
+  EXPECT_GT(log.plant.size(), 1000u);
+}
+
+TEST(TelemetryLog, NotALogAtAll) {
+  const auto junk = tmp("hil_test_junk.lcm");
+  std::ofstream(junk) << "this is not an LCM log\n";
+  EXPECT_THROW((void)tools::read_telemetry_log(junk.string()), config::ConfigError);
+  EXPECT_THROW((void)tools::read_telemetry_log("/nonexistent.lcm"), config::ConfigError);
+}
+
+}  // namespace
+}  // namespace hil
