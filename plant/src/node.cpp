@@ -41,11 +41,13 @@ bool PlantNode::receive(std::int64_t now_ns, int answering) noexcept {
       ++counters_.commands_rejected;
       continue;
     }
-    if (!checker_.valid(frame.id)) continue;  // still in its recovery run
+    // An intact command answers its period even while the channel is still in its recovery run
+    // (it is then not applied yet).
+    if (answering >= 0 && cmd.sensor_counter_echo == answering) answered = true;
+    if (!checker_.valid(frame.id)) continue;
     command_V_ = cmd.valve_voltage_V;
     last_echo_ = cmd.sensor_counter_echo;
     ++counters_.commands_applied;
-    if (answering >= 0 && cmd.sensor_counter_echo == answering) answered = true;
   }
   return answered;
 }
