@@ -16,6 +16,7 @@
 #include "hil/config/ecu_config.hpp"
 #include "hil/ecu/node.hpp"
 #include "hil/tools/closed_loop.hpp"
+#include "hil/tools/daemon.hpp"
 #include "hil/tools/host_node.hpp"
 #include "hil/tools/realtime.hpp"
 
@@ -24,13 +25,10 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
-struct Options {
-  std::string can = "vcan0", plant, ecu, controller = "smc", summary, overrun = "log", ready_file;
-  std::string lcm_url = hil::bridge::kDefaultLcmUrl;
-  bool telemetry = true;
+struct Options : hil::tools::DaemonOptions {
+  std::string plant, ecu, controller = "smc", ready_file;
   double target = 0.2, max_run_s = 0.0;
-  bool lockstep = false, mlock = false, disabled = false;
-  int priority = 0, cpu = -1;
+  bool disabled = false;
 };
 
 int run(const Options& o) {
@@ -144,31 +142,15 @@ int main(int argc, char** argv) {
   o.plant = (hil::config::default_config_dir() / "plant.toml").string();
   o.ecu = (hil::config::default_config_dir() / "ecu.toml").string();
   CLI::App app{"ecud: slip-control ECU on SocketCAN (MC9S12XS128 stand-in)"};
-  app.add_option("--can", o.can, "CAN interface")->capture_default_str();
+  hil::tools::add_daemon_options(app, o, "run the task on each complete set of sensor frames");
   app.add_option("--config", o.plant, "tractor parameters (for the ECU's calibration)")->capture_default_str();
   app.add_option("--ecu-config", o.ecu, "controller tuning")->capture_default_str();
   app.add_option("--controller", o.controller, "initial controller: smc | fuzzy-pid | pid")
       ->check(CLI::IsMember(hil::config::controller_names()))->capture_default_str();
   app.add_option("--target", o.target, "initial target slip")->capture_default_str();
   app.add_flag("--disabled", o.disabled, "start with slip control disabled (valve neutral) until a HostCommand enables it");
-  app.add_flag("--lockstep", o.lockstep, "run the task on each complete set of sensor frames");
-  app.add_option("--overrun-policy", o.overrun, "abort | log | tolerate:N")->capture_default_str();
   app.add_option("--max-run", o.max_run_s, "stop after this many seconds of wall time (0: until SIGTERM)");
-  app.add_flag("--mlockall", o.mlock, "lock memory");
-  app.add_option("--rt-priority", o.priority, "SCHED_FIFO priority (0: normal scheduler)");
-  app.add_option("--cpu", o.cpu, "pin to this CPU");
-  app.add_option("--summary-json", o.summary, "write counters and timing here at exit");
   app.add_option("--ready-file", o.ready_file, "write this file once the bus is open (for orchestration)");
-  app.add_option("--lcm-url", o.lcm_url, "LCM URL of the telemetry")->capture_default_str();
-  app.add_flag("!--no-telemetry", o.telemetry, "do not publish LCM telemetry");
   CLI11_PARSE(app, argc, argv);
-  try {
-    return run(o);
-  } catch (const hil::config::ConfigError& e) {
-    std::fprintf(stderr, "ecud: configuration error: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "ecud: error: %s\n", e.what());
-    return 1;
-  }
+  return hil::tools::run_daemon("ecud", [&] { return run(o); });
 }

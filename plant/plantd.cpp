@@ -14,6 +14,7 @@
 #include "hil/config/ecu_config.hpp"
 #include "hil/plant/node.hpp"
 #include "hil/tools/closed_loop.hpp"
+#include "hil/tools/daemon.hpp"
 #include "hil/tools/host_node.hpp"
 #include "hil/tools/telemetry_log.hpp"
 #include "hil/tools/metrics.hpp"
@@ -26,12 +27,10 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
-struct Options {
-  std::string can = "vcan0", plant, scenario, csv, summary, overrun = "log", controller = "smc";
-  std::string lcm_url = hil::bridge::kDefaultLcmUrl;
+struct Options : hil::tools::DaemonOptions {
+  std::string plant, scenario, csv, controller = "smc";
   double duration_s = 0.0, control_period_s = 0.01, lockstep_timeout_s = 2.0, telemetry_hz = 100.0;
-  bool lockstep = false, drive_target = true, mlock = false, telemetry = true;
-  int priority = 0, cpu = -1;
+  bool drive_target = true;
 };
 
 int run(const Options& o) {
@@ -199,32 +198,16 @@ int main(int argc, char** argv) {
   Options o;
   o.plant = (hil::config::default_config_dir() / "plant.toml").string();
   CLI::App app{"plantd: real-time tractor-hitch plant on SocketCAN (DS1007 stand-in)"};
-  app.add_option("--can", o.can, "CAN interface")->capture_default_str();
+  hil::tools::add_daemon_options(app, o, "advance a period only when the ECU's command for it has arrived");
   app.add_option("--config", o.plant, "plant parameter file")->capture_default_str();
   app.add_option("--scenario", o.scenario, "scenario file")->required();
   app.add_option("--duration", o.duration_s, "simulated time [s] (default: the scenario's)");
   app.add_option("--control-period", o.control_period_s, "sensor frame cycle / lockstep period [s]")->capture_default_str();
-  app.add_flag("--lockstep", o.lockstep, "advance a period only when the ECU's command for it has arrived");
   app.add_option("--lockstep-timeout", o.lockstep_timeout_s, "wall time to wait for the ECU per period [s]")->capture_default_str();
   app.add_option("--controller", o.controller, "controller the host commands select")->capture_default_str();
   app.add_flag("!--no-host", o.drive_target, "do not send HostCommand (target from cansend or another host)");
-  app.add_option("--overrun-policy", o.overrun, "abort | log | tolerate:N")->capture_default_str();
-  app.add_flag("--mlockall", o.mlock, "lock memory");
-  app.add_option("--rt-priority", o.priority, "SCHED_FIFO priority (0: normal scheduler)");
-  app.add_option("--cpu", o.cpu, "pin to this CPU");
   app.add_option("--csv", o.csv, "write the control-period series here at exit");
-  app.add_option("--summary-json", o.summary, "write counters and timing here at exit");
-  app.add_option("--lcm-url", o.lcm_url, "LCM URL of the telemetry")->capture_default_str();
   app.add_option("--telemetry-rate", o.telemetry_hz, "plant samples per second")->capture_default_str();
-  app.add_flag("!--no-telemetry", o.telemetry, "do not publish LCM telemetry");
   CLI11_PARSE(app, argc, argv);
-  try {
-    return run(o);
-  } catch (const hil::config::ConfigError& e) {
-    std::fprintf(stderr, "plantd: configuration error: %s\n", e.what());
-    return 2;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "plantd: error: %s\n", e.what());
-    return 1;
-  }
+  return hil::tools::run_daemon("plantd", [&] { return run(o); });
 }

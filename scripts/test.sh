@@ -28,7 +28,7 @@ if ip link show vcan0 >/dev/null 2>&1; then
 elif [ -x "$CANVM" ] && [ "$(id -u)" = 0 ]; then
   log "hil tests inside the CAN guest ($CANVM)"
   # Emulated CPUs: the real-time HIL runs use a 2 ms plant tick there (test/hil/run_hil_tests.py).
-  (cd "$ROOT" && "$CANVM" env HIL_RT_TICK_S=0.002 ctest --test-dir "$BUILD_DIR" -L hil --output-on-failure)
+  (cd "$ROOT" && "$CANVM" env HIL_RT_TICK_S=0.002 HIL_IN_CAN_GUEST=1 ctest --test-dir "$BUILD_DIR" -L hil --output-on-failure)
 else
   log "hil tests SKIPPED: no vcan0 here and no CAN guest runner (as root) at $CANVM"
   log "  to run them: sudo modprobe vcan; sudo ip link add dev vcan0 type vcan; sudo ip link set up vcan0"

@@ -269,6 +269,10 @@ def main():
               f"or run: ../shared/tools/canvm/run-in-can-vm.sh ctest --test-dir build -L hil")
         return 77
     os.makedirs(OUT, exist_ok=True)
+    if os.environ.get("HIL_IN_CAN_GUEST") == "1":
+        # The throw-away guest: let lcm-logger have the socket buffer `hil run` asks for (its two
+        # emulated CPUs are busy with both daemons in a lockstep run).
+        subprocess.run(["sysctl", "-q", "-w", "net.core.rmem_max=16777216"], check=False)
     for t in (test_lockstep_equals_offline, test_cansend_changes_target, test_dead_ecu, test_realtime_ranking):
         try:
             t()

@@ -157,7 +157,11 @@ void add_run_command(CLI::App& app) {
     if (o->record) {
       const auto which = [](const char* prog) { return std::system((std::string("command -v ") + prog + " >/dev/null 2>&1").c_str()) == 0; };
       if (which("lcm-logger")) {
-        recorders.push_back(spawn({"/usr/bin/env", "lcm-logger", "-f", "--lcm-url=" + o->lcm_url,
+        // A large receive buffer for the logger (capped by net.core.rmem_max): a lockstep run
+        // publishes as fast as it runs.
+        const std::string url = o->lcm_url + (o->lcm_url.find('?') == std::string::npos ? "?" : "&") +
+                                "recv_buf_size=16777216";
+        recorders.push_back(spawn({"/usr/bin/env", "lcm-logger", "-f", "--lcm-url=" + url,
                                    (dir / "telemetry.lcm").string()}, dir / "lcm-logger.log"));
       } else {
         std::fprintf(stderr, "hil run: warning: lcm-logger not found (apt-get install liblcm-bin): no telemetry log\n");
@@ -209,9 +213,12 @@ void add_run_command(CLI::App& app) {
       try {
         const auto log = tools::read_telemetry_log((dir / "telemetry.lcm").string());
         std::fprintf(stderr, "hil run: telemetry.lcm: %s\n", log.describe().c_str());
-        if (!log.samples.empty()) {
+        if (!log.samples.empty() && log.complete()) {
           m = tools::compute_metrics(log.samples, log.soil_edges, log.target_edges, tools::MetricsSettings{});
           from_log = true;
+        } else if (!log.samples.empty()) {
+          std::fprintf(stderr, "hil run: warning: the telemetry log is incomplete (see above; raise "
+                               "net.core.rmem_max for lcm-logger): metrics from plantd's own series\n");
         }
       } catch (const std::exception& e) {
         std::fprintf(stderr, "hil run: telemetry.lcm unreadable: %s\n", e.what());
@@ -222,7 +229,7 @@ void add_run_command(CLI::App& app) {
         std::fprintf(stderr, "hil run: plantd wrote no series (see %s)\n", (dir / "plantd.log").c_str());
         throw CommandResult(plant_rc != 0 ? plant_rc : 1);
       }
-      std::fprintf(stderr, "hil run: metrics from plantd's series (plant.csv): no telemetry was recorded\n");
+      std::fprintf(stderr, "hil run: metrics from plantd's series (plant.csv)\n");
       const auto samples = tools::read_run_csv((dir / "plant.csv").string());
       const plant::Signal soil(scenario.soil_k, scenario.duration_s), target(scenario.target_slip, scenario.duration_s);
       m = tools::compute_metrics(samples, tools::signal_edges(soil, scenario.duration_s),

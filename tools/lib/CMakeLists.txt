@@ -11,7 +11,8 @@ add_library(hil_tools
   src/paper_config.cpp
   src/host_node.cpp
   src/realtime.cpp
-  src/telemetry_log.cpp)
+  src/telemetry_log.cpp
+  src/daemon.cpp)
 target_include_directories(hil_tools PUBLIC include)
 target_compile_definitions(hil_tools PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")
-target_link_libraries(hil_tools PUBLIC hil_plant_node hil_ecu_node PRIVATE tomlplusplus::tomlplusplus hil_warnings)
+target_link_libraries(hil_tools PUBLIC hil_plant_node hil_ecu_node CLI11::CLI11 PRIVATE tomlplusplus::tomlplusplus hil_warnings)

@@ -21,6 +21,7 @@ std::string TelemetryLog::describe() const {
   o << "), " << bytes_readable << " of " << file_size << " bytes readable";
   if (undecodable) o << ", " << undecodable << " undecodable";
   if (missing_events) o << ", " << missing_events << " events missing (corrupt bytes skipped)";
+  if (missing_plant_samples) o << ", " << missing_plant_samples << " plant samples missing (lost before the recorder)";
   if (bytes_readable < file_size) o << ": the log is truncated or corrupted after that point";
   if (!has_run_end) o << "; no run-end event (the recording stopped early)";
   return o.str();
@@ -75,6 +76,16 @@ TelemetryLog read_telemetry_log(const std::string& path) {
     }
   }
   if (log.bytes_readable > log.file_size) log.bytes_readable = log.file_size;
+  // Plant samples come every N ticks: a larger step between two of them is a lost sample.
+  std::int64_t step = 0;
+  for (std::size_t i = 1; i < log.plant.size(); ++i) {
+    const std::int64_t d = log.plant[i].tick - log.plant[i - 1].tick;
+    if (d > 0 && (step == 0 || d < step)) step = d;
+  }
+  for (std::size_t i = 1; step > 0 && i < log.plant.size(); ++i) {
+    const std::int64_t d = log.plant[i].tick - log.plant[i - 1].tick;
+    if (d > step) log.missing_plant_samples += static_cast<std::uint64_t>(d / step - 1);
+  }
   if (log.events_read == 0 && log.file_size > 0) {
     throw config::ConfigError(path + ": not an LCM log (no event readable in " + std::to_string(log.file_size) +
                               " bytes)");

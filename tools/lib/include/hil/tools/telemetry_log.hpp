@@ -23,11 +23,13 @@ struct TelemetryLog {
   std::uint64_t events_read = 0;
   std::uint64_t undecodable = 0;      // events whose payload did not decode as their channel's type
   std::uint64_t missing_events = 0;   // gaps in the log's event numbers (corruption skipped over)
+  std::uint64_t missing_plant_samples = 0;  // gaps in the plant's sample ticks (lost in transport)
   std::uintmax_t bytes_readable = 0;
   std::uintmax_t file_size = 0;
   bool has_run_end = false;
   bool complete() const noexcept {
-    return bytes_readable == file_size && undecodable == 0 && missing_events == 0 && has_run_end;
+    return bytes_readable == file_size && undecodable == 0 && missing_events == 0 && missing_plant_samples == 0 &&
+           has_run_end;
   }
   std::string describe() const;  // one line: what was readable
 };
