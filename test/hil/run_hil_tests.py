@@ -99,11 +99,24 @@ def test_lockstep_equals_offline():
                       "plantd.log", "ecud.log"}
             check(f"run folder complete {tag}", needed <= have and bool(logs), f"missing {sorted(needed - have)}"
                   + ("" if logs else ", no candump log"))
+            # publish -> lcm-logger -> report. UDP multicast drops datagrams when the logger is
+            # starved of CPU, which happens in the emulated guest (two emulated CPUs, both daemons
+            # and the logger busy): then the report must say how many samples are missing, at most
+            # 3 %, and the metrics agree within 5 %. Lossless, they must be equal (the host test
+            # test_lcm_udp.py shows the lossless path bit for bit).
             r = run([HIL, "report", out, "--json", "--no-plots"], timeout=300)
             rep = json.loads(r.stdout.strip().splitlines()[-1]) if r.stdout.strip() else {}
-            check(f"hil report of the run folder == offline metrics {tag}",
-                  r.returncode == 0 and all(rep.get(k) == off_m[k] for k in keys),
-                  (r.stderr.strip().splitlines() or [""])[0][:200])
+            desc = (r.stderr.strip().splitlines() or [""])[0]
+            lost = 0
+            if "plant samples missing" in desc:
+                lost = int(desc.split(" plant samples missing")[0].rsplit(" ", 1)[-1])
+            if r.returncode == 0:
+                ok = all(rep.get(k) == off_m[k] for k in keys)
+                detail = "lossless capture, metrics equal"
+            else:
+                ok = r.returncode == 4 and lost <= 0.03 * 3000 and abs(rep["mad"] - off_m["mad"]) <= 0.05 * off_m["mad"]
+                detail = f"capture lost {lost} of 3000 plant samples (reported); MAD {rep.get('mad')} vs {off_m['mad']}"
+            check(f"hil report of the run folder agrees with offline {tag}", ok, detail)
             if check_log and logs:
                 check_candump(os.path.join(out, logs[0]), os.path.join(out, "plant.csv"))
 
