@@ -29,3 +29,9 @@ add_executable(test_nodes test_nodes.cpp)
 target_compile_definitions(test_nodes PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")
 target_link_libraries(test_nodes PRIVATE hil_tools GTest::gtest_main hil_warnings)
 gtest_discover_tests(test_nodes PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# The README's main job, shortened: hil paper + plots + reports.
+add_test(NAME main_job_end_to_end
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_main_job.py $<TARGET_FILE:hil> ${HIL_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/main_job)
+set_tests_properties(main_job_end_to_end PROPERTIES LABELS integration TIMEOUT 600)
