@@ -5,3 +5,6 @@ target_link_libraries(hil PRIVATE hil_can_bus)
 target_compile_definitions(hil PRIVATE HIL_PLANTD_PATH="$<TARGET_FILE:plantd>" HIL_ECUD_PATH="$<TARGET_FILE:ecud>"
   HIL_PLOT_SCRIPT="${HIL_SOURCE_DIR}/tools/plots/plot_paper.py")
 add_dependencies(hil plantd ecud)
+# One translation unit for the subcommands: CLI11 is header-only and dominates the compile time
+# of each of them (a CI machine has two cores).
+set_target_properties(hil PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 0)
