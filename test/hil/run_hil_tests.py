@@ -101,8 +101,8 @@ def test_lockstep_equals_offline():
                   + ("" if logs else ", no candump log"))
             # publish -> lcm-logger -> report. UDP multicast drops datagrams when the logger is
             # starved of CPU, which happens in the emulated guest (two emulated CPUs, both daemons
-            # and the logger busy): then the report must say how many samples are missing, at most
-            # 3 %, and the metrics agree within 5 %. Lossless, they must be equal (the host test
+            # and the logger busy; 0.6-2.8 % seen): then the report must say how many samples are
+            # missing, at most 10 %, and the metrics agree within 5 %. Lossless, they must be equal (the host test
             # test_lcm_udp.py shows the lossless path bit for bit).
             r = run([HIL, "report", out, "--json", "--no-plots"], timeout=300)
             rep = json.loads(r.stdout.strip().splitlines()[-1]) if r.stdout.strip() else {}
@@ -114,7 +114,7 @@ def test_lockstep_equals_offline():
                 ok = all(rep.get(k) == off_m[k] for k in keys)
                 detail = "lossless capture, metrics equal"
             else:
-                ok = r.returncode == 4 and lost <= 0.03 * 3000 and abs(rep["mad"] - off_m["mad"]) <= 0.05 * off_m["mad"]
+                ok = r.returncode == 4 and 0 < lost <= 0.10 * 3000 and abs(rep["mad"] - off_m["mad"]) <= 0.05 * off_m["mad"]
                 detail = f"capture lost {lost} of 3000 plant samples (reported); MAD {rep.get('mad')} vs {off_m['mad']}"
             check(f"hil report of the run folder agrees with offline {tag}", ok, detail)
             if check_log and logs:
