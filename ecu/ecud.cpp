@@ -44,16 +44,8 @@ int run(const Options& o) {
   bridge::SocketCanBus bus(o.can, {});
   ecu::EcuNode node(bus, controllers.raw, settings, 0);
 
-  std::unique_ptr<bridge::LcmPublishSink> sink;
-  std::unique_ptr<bridge::TelemetryPublisher> pub;
-  if (o.telemetry) {
-    try {
-      sink = std::make_unique<bridge::LcmPublishSink>(o.lcm_url);
-      pub = std::make_unique<bridge::TelemetryPublisher>(*sink, 8192);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "ecud: warning: telemetry off: %s\n", e.what());
-    }
-  }
+  tools::DaemonTelemetry telemetry(o, "ecud");
+  bridge::TelemetryPublisher* pub = telemetry.publisher.get();
   tools::apply_realtime_setup({o.mlock, o.priority, o.cpu}, "ecud", stderr);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -105,13 +97,7 @@ int run(const Options& o) {
     }
     deadline += period_ns;
   }
-  if (pub) {
-    pub->stop();
-    const auto tc = pub->counters();
-    std::fprintf(stderr, "ecud: telemetry on %s: %llu samples offered, %llu dropped by the hand-off, %llu published\n",
-                 o.lcm_url.c_str(), static_cast<unsigned long long>(tc.offered),
-                 static_cast<unsigned long long>(tc.dropped), static_cast<unsigned long long>(tc.written));
-  }
+  telemetry.finish("ecud", o.lcm_url);
   const auto& c = node.counters();
   if (!o.lockstep) timing.print(stderr, "ecud", ecu_cfg.period_s * 1e3);
   std::fprintf(stderr,

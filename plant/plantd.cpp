@@ -54,16 +54,8 @@ int run(const Options& o) {
   samples.reserve(static_cast<std::size_t>(periods) + 1);
 
   // Telemetry through a non-real-time publisher thread; without multicast the run goes on unrecorded.
-  std::unique_ptr<bridge::LcmPublishSink> sink;
-  std::unique_ptr<bridge::TelemetryPublisher> pub;
-  if (o.telemetry) {
-    try {
-      sink = std::make_unique<bridge::LcmPublishSink>(o.lcm_url);
-      pub = std::make_unique<bridge::TelemetryPublisher>(*sink, 8192);
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "plantd: warning: telemetry off: %s\n", e.what());
-    }
-  }
+  tools::DaemonTelemetry telemetry(o, "plantd");
+  bridge::TelemetryPublisher* pub = telemetry.publisher.get();
   const auto telemetry_every = std::max<std::int64_t>(1, std::llround(1.0 / (o.telemetry_hz * tick_s)));
   tools::EdgeEvents soil_events(tools::signal_edges(session.soil(), scenario.duration_s),
                                 hil_lcm::run_event_t::SOIL_EDGE, session.soil());
@@ -154,12 +146,8 @@ int run(const Options& o) {
   }
   if (pub) {
     pub->offer(bridge::EventSample::make(integ.time_s(), hil_lcm::run_event_t::RUN_END, 0.0, ""));
-    pub->stop();
-    const auto tc = pub->counters();
-    std::fprintf(stderr, "plantd: telemetry on %s: %llu samples offered, %llu dropped by the hand-off, %llu published\n",
-                 o.lcm_url.c_str(), static_cast<unsigned long long>(tc.offered),
-                 static_cast<unsigned long long>(tc.dropped), static_cast<unsigned long long>(tc.written));
   }
+  telemetry.finish("plantd", o.lcm_url);
   const auto& c = node.counters();
   if (!o.lockstep) timing.print(stderr, "plantd", tick_s * 1e3);
   std::fprintf(stderr,

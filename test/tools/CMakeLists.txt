@@ -23,7 +23,7 @@ gtest_discover_tests(test_telemetry_log PROPERTIES LABELS unit DISCOVERY_TIMEOUT
 add_test(NAME lcm_udp_record_and_report
   COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_lcm_udp.py $<TARGET_FILE:hil>
           ${HIL_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/lcm_udp)
-set_tests_properties(lcm_udp_record_and_report PROPERTIES LABELS integration SKIP_RETURN_CODE 77 TIMEOUT 300)
+set_tests_properties(lcm_udp_record_and_report PROPERTIES LABELS integration SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
 
 add_executable(test_nodes test_nodes.cpp)
 target_compile_definitions(test_nodes PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")

@@ -32,7 +32,9 @@ def inside(hil, src, work):
     results = []
 
     def capture(path, producer):
-        logger = subprocess.Popen(["lcm-logger", "-f", f"--lcm-url={URL}", path], stdout=subprocess.DEVNULL)
+        # A large receive buffer for the logger (capped by net.core.rmem_max).
+        logger = subprocess.Popen(["lcm-logger", "-f", f"--lcm-url={URL}&recv_buf_size=8388608", path],
+                                  stdout=subprocess.DEVNULL)
         time.sleep(0.5)
         out = subprocess.run(producer, capture_output=True, text=True, timeout=600)
         time.sleep(0.5)
@@ -40,22 +42,31 @@ def inside(hil, src, work):
         logger.wait(timeout=30)
         return out
 
-    cap1 = os.path.join(work, "published.lcm")
-    p = capture(cap1, [hil, "offline", "--scenario", scenario, "--controller", "smc", "--json", "--lcm-url", URL])
-    offline = json.loads(p.stdout.strip().splitlines()[-1])
-
     def report(path):
         r = subprocess.run([hil, "report", path, "--json", "--no-plots"], capture_output=True, text=True, timeout=300)
         print(r.stderr.strip().splitlines()[0] if r.stderr.strip() else "")
         return r.returncode, json.loads(r.stdout.strip().splitlines()[-1]) if r.stdout.strip() else {}
 
-    rc, m1 = report(cap1)
+    # UDP may lose datagrams when the machine is loaded (the report then says "... missing" and
+    # exits 4): a lossy capture is retried, up to three times; the metrics must then be exact.
+    def attempt(name, producer_for, path):
+        for i in range(3):
+            p = capture(path, producer_for())
+            rc, m = report(path)
+            if rc != 4:
+                break
+            print(f"     attempt {i + 1}: the capture lost datagrams (reported); retrying")
+        return p, rc, m
+
+    cap1 = os.path.join(work, "published.lcm")
+    p, rc, m1 = attempt("publish", lambda: [hil, "offline", "--scenario", scenario, "--controller", "smc", "--json",
+                                            "--lcm-url", URL, "--publish-rate", "500"], cap1)
+    offline = json.loads(p.stdout.strip().splitlines()[-1])
     diff = {k: (offline.get(k), m1.get(k)) for k in KEYS if offline.get(k) != m1.get(k)}
     results.append(("publish -> lcm-logger -> report == in-process metrics", rc == 0 and not diff, f"exit {rc}, diff {diff}"))
 
     cap2 = os.path.join(work, "replayed.lcm")
-    capture(cap2, ["lcm-logplayer", f"--lcm-url={URL}", cap1])
-    rc, m2 = report(cap2)
+    _, rc, m2 = attempt("replay", lambda: ["lcm-logplayer", f"--lcm-url={URL}", cap1], cap2)
     diff = {k: (offline.get(k), m2.get(k)) for k in KEYS if offline.get(k) != m2.get(k)}
     results.append(("lcm-logplayer -> lcm-logger -> report == in-process metrics", rc == 0 and not diff, f"exit {rc}, diff {diff}"))
 

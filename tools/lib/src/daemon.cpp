@@ -18,6 +18,25 @@ void add_daemon_options(CLI::App& app, DaemonOptions& o, const char* lockstep_he
   app.add_flag("!--no-telemetry", o.telemetry, "do not publish LCM telemetry");
 }
 
+DaemonTelemetry::DaemonTelemetry(const DaemonOptions& o, const char* who) {
+  if (!o.telemetry) return;
+  try {
+    sink = std::make_unique<bridge::LcmPublishSink>(o.lcm_url);
+    publisher = std::make_unique<bridge::TelemetryPublisher>(*sink, 8192);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: warning: telemetry off: %s\n", who, e.what());
+  }
+}
+
+void DaemonTelemetry::finish(const char* who, const std::string& url) {
+  if (!publisher) return;
+  publisher->stop();
+  const auto c = publisher->counters();
+  std::fprintf(stderr, "%s: telemetry on %s: %llu samples offered, %llu dropped by the hand-off, %llu published\n",
+               who, url.c_str(), static_cast<unsigned long long>(c.offered), static_cast<unsigned long long>(c.dropped),
+               static_cast<unsigned long long>(c.written));
+}
+
 int run_daemon(const char* name, const std::function<int()>& body) {
   try {
     return body();

@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <functional>
+#include <memory>
 #include <string>
 
 #include "hil/bridge/telemetry.hpp"
@@ -20,6 +21,16 @@ struct DaemonOptions {
 };
 
 void add_daemon_options(CLI::App& app, DaemonOptions& o, const char* lockstep_help);
+
+// A daemon's telemetry: LCM publisher thread on the configured URL, or nothing (with a warning)
+// where LCM cannot start; the run goes on either way.
+struct DaemonTelemetry {
+  std::unique_ptr<bridge::LcmPublishSink> sink;
+  std::unique_ptr<bridge::TelemetryPublisher> publisher;
+  DaemonTelemetry(const DaemonOptions& o, const char* who);
+  // Stops the publisher thread and prints what was offered, dropped and published.
+  void finish(const char* who, const std::string& url);
+};
 
 // Runs `body`, turning exceptions into a message on stderr and an exit code.
 int run_daemon(const char* name, const std::function<int()>& body);
