@@ -32,12 +32,13 @@ SCEN = os.path.join(SRC, "config", "scenarios")
 DBC = os.path.join(SRC, "config", "can", "hil.dbc")
 IFACE = os.environ.get("HIL_CAN_IFACE", "vcan0")
 # Real time inside the TCG guest: the guest runs code 15-20x slower and its timer wake-ups are late
-# by 0.2-1.4 ms (more with three busy processes on two emulated CPUs), so a 1 ms tick cannot be
-# kept. Inside the guest the real-time runs use a 2 ms plant tick (the control period stays 10 ms)
-# and tolerate overruns up to a quarter of the ticks; a run that falls further behind fails. On a
-# host with vcan0 (HIL_RT_TICK_S unset) the configured 1 ms tick is used.
+# by 0.2-1.4 ms (more with both daemons, lcm-logger and candump busy on two emulated CPUs), so a
+# 1 ms tick cannot be kept; at 2 ms a run came within 10 % of a quarter of its ticks overrun.
+# Inside the guest the real-time runs use a 5 ms plant tick (the control period stays 10 ms) and
+# tolerate overruns up to a quarter of the ticks; a run that falls further behind fails. On a host
+# with vcan0 (HIL_RT_TICK_S unset) the configured 1 ms tick is used.
 RT_POLICY_FRACTION = 0.25
-RT_TICK_S = float(os.environ.get("HIL_RT_TICK_S", "0"))  # scripts/test.sh sets 0.002 in the guest
+RT_TICK_S = float(os.environ.get("HIL_RT_TICK_S", "0"))  # scripts/test.sh sets 0.005 in the guest
 
 results = []
 
