@@ -127,19 +127,12 @@ int run(const Options& o) {
       }
     }
     if (pub) {  // per period: integrator work and timing since the last one
-      const auto& w = integ.total_work();
-      hil_lcm::rt_stats_t st{};
-      st.utime = static_cast<std::int64_t>(integ.time_s() * 1e6 + 0.5);
-      st.source = 0;
-      st.ticks = integ.tick();
+      hil_lcm::rt_stats_t st = node.work_sample(last_work);
       st.execution_us_max = static_cast<float>(static_cast<double>(period_exec_max_ns) / 1e3);
       st.latency_us_max = static_cast<float>(static_cast<double>(period_latency_max_ns) / 1e3);
       st.overruns = static_cast<std::int64_t>(timing.overruns);
-      st.cvode_steps = static_cast<std::int32_t>(w.steps - last_work.steps);
-      st.cvode_rhs_evals = static_cast<std::int32_t>(w.rhs_evals - last_work.rhs_evals);
-      st.cvode_jacobian_evals = static_cast<std::int32_t>(w.jacobian_evals - last_work.jacobian_evals);
       st.telemetry_dropped = static_cast<std::int64_t>(pub->counters().dropped);
-      last_work = w;
+      last_work = integ.total_work();
       pub->offer(st);
       period_exec_max_ns = period_latency_max_ns = 0;
     }

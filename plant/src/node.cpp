@@ -148,4 +148,16 @@ hil_lcm::plant_state_t PlantNode::telemetry_sample(double target_slip) const noe
   return m;
 }
 
+hil_lcm::rt_stats_t PlantNode::work_sample(const WorkCounters& since) const noexcept {
+  const WorkCounters& w = integ_.total_work();
+  hil_lcm::rt_stats_t st{};
+  st.utime = static_cast<std::int64_t>(integ_.time_s() * 1e6 + 0.5);
+  st.source = 0;
+  st.ticks = integ_.tick();
+  st.cvode_steps = static_cast<std::int32_t>(w.steps - since.steps);
+  st.cvode_rhs_evals = static_cast<std::int32_t>(w.rhs_evals - since.rhs_evals);
+  st.cvode_jacobian_evals = static_cast<std::int32_t>(w.jacobian_evals - since.jacobian_evals);
+  return st;
+}
+
 }  // namespace hil::plant

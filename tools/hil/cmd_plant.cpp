@@ -2,7 +2,6 @@
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstdio>
-#include <ctime>
 #include <memory>
 #include <optional>
 
@@ -10,6 +9,7 @@
 #include "hil/config/plant_config.hpp"
 #include "hil/config/scenario.hpp"
 #include "hil/tools/plant_session.hpp"
+#include "hil/tools/realtime.hpp"
 
 namespace hil::cli {
 namespace {
@@ -23,12 +23,6 @@ struct PlantOptions {
   std::string csv;
   double every_s = 0.01;
 };
-
-double cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 
 int run_plant(const PlantOptions& o) {
   const auto cfg = config::load_plant_config(o.config);
@@ -67,7 +61,7 @@ int run_plant(const PlantOptions& o) {
   tools::write_plant_header(out.get());
   const auto every = std::max<std::int64_t>(1, std::llround(o.every_s / integ.settings().tick_s));
   const std::int64_t n = session.ticks_for(duration);
-  const double cpu0 = cpu_seconds();
+  const double cpu0 = tools::process_cpu_seconds();
   int failures = 0;
   for (std::int64_t i = 0; i <= n; ++i) {
     integ.set_valve_voltage(voltage_at(integ.time_s()));
@@ -78,7 +72,7 @@ int run_plant(const PlantOptions& o) {
     if (i == n) break;
     if (integ.step_tick() != plant::StepStatus::kOk) ++failures;
   }
-  const double cpu = cpu_seconds() - cpu0;
+  const double cpu = tools::process_cpu_seconds() - cpu0;
   const auto& w = integ.total_work();
   std::fprintf(stderr,
                "hil plant: %s, %.3f s simulated in %.3f s CPU (%.0fx real time); CVODE: %lld steps, "

@@ -2,7 +2,6 @@
 
 #include <array>
 #include <cmath>
-#include <ctime>
 #include <optional>
 
 #include "hil/bridge/in_memory_can_bus.hpp"
@@ -10,16 +9,11 @@
 #include "hil/plant/node.hpp"
 #include "hil/tools/host_node.hpp"
 #include "hil/tools/plant_session.hpp"
+#include "hil/tools/realtime.hpp"
 #include "hil/tools/telemetry_log.hpp"
 
 namespace hil::tools {
 namespace {
-
-double cpu_seconds() {
-  timespec ts{};
-  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
-  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
-}
 
 }  // namespace
 
@@ -87,7 +81,7 @@ ClosedLoopResult run_offline(const config::PlantConfig& plant_cfg, const config:
     pub.emplace(*telemetry, 8192, bridge::TelemetryPublisher::WhenFull::kWait);
     offer_run_start(*pub, scenario.name, controller);
   }
-  const double cpu0 = cpu_seconds();
+  const double cpu0 = process_cpu_seconds();
   for (long long k = 0; k < periods; ++k) {
     const std::int64_t now_ns = integ.tick() * tick_ns;
     const double t = integ.time_s();
@@ -115,24 +109,14 @@ ClosedLoopResult run_offline(const config::PlantConfig& plant_cfg, const config:
       }
       if (plant_node.step() != plant::StepStatus::kOk) ++r.failed_ticks;
     }
-    if (pub) {
-      const auto& w = integ.total_work();
-      hil_lcm::rt_stats_t st{};
-      st.utime = static_cast<std::int64_t>(t * 1e6 + 0.5);
-      st.source = 0;
-      st.ticks = integ.tick();
-      st.cvode_steps = static_cast<std::int32_t>(w.steps - work_before.steps);
-      st.cvode_rhs_evals = static_cast<std::int32_t>(w.rhs_evals - work_before.rhs_evals);
-      st.cvode_jacobian_evals = static_cast<std::int32_t>(w.jacobian_evals - work_before.jacobian_evals);
-      pub->offer(st);
-    }
+    if (pub) pub->offer(plant_node.work_sample(work_before));
     if (progress && k % 100 == 0) progress(static_cast<double>(k) / static_cast<double>(periods));
   }
   if (pub) {
     pub->offer(bridge::EventSample::make(integ.time_s(), hil_lcm::run_event_t::RUN_END, 0.0, ""));
     pub->stop();
   }
-  r.cpu_s = cpu_seconds() - cpu0;
+  r.cpu_s = process_cpu_seconds() - cpu0;
   r.simulated_s = integ.time_s();
   r.work = integ.total_work();
   r.ecu_periods_in_safe = ecu_node.counters().periods_in_safe;

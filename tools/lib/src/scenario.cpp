@@ -26,12 +26,10 @@ struct Range {
   double min, max;
 };
 
-plant::SignalSpec read_signal(TomlReader t, const Range& r, const std::filesystem::path& base_dir,
-                              double duration_s) {
+plant::SignalSpec read_signal(TomlReader t, const Range& r, const std::filesystem::path& base_dir) {
   using Kind = plant::SignalSpec::Kind;
   plant::SignalSpec s;
-  const std::string unit = t.string("unit", {r.unit}, std::string("unit of this signal (") + r.unit + ")");
-  (void)unit;
+  (void)t.string("unit", {r.unit}, std::string("unit of this signal (") + r.unit + ")");  // checked only
   const std::string kind =
       t.string("kind", {"constant", "step", "ramp", "pulse", "table"}, "signal shape");
   const auto value = [&](const char* key, const char* what) {
@@ -97,7 +95,6 @@ plant::SignalSpec read_signal(TomlReader t, const Range& r, const std::filesyste
     rnd.finish();
   }
   t.finish();
-  (void)duration_s;
   return s;
 }
 
@@ -157,8 +154,8 @@ Scenario load_scenario(const std::filesystem::path& path) {
   s.description = root.any_string("description", "what this scenario is");
   s.duration_s = root.number("duration_s", "s", 1e-3, 1e6, "run duration");
   const auto dir = path.parent_path();
-  s.soil_k = read_signal(root.section("soil_specific_resistance"), Range{"N/m^2", 0.0, 200000.0}, dir, s.duration_s);
-  s.target_slip = read_signal(root.section("target_slip"), Range{"1", 0.0, 0.9}, dir, s.duration_s);
+  s.soil_k = read_signal(root.section("soil_specific_resistance"), Range{"N/m^2", 0.0, 200000.0}, dir);
+  s.target_slip = read_signal(root.section("target_slip"), Range{"1", 0.0, 0.9}, dir);
   root.finish();
   return s;
 }

@@ -53,6 +53,9 @@ class PlantNode {
 
   // The present plant state as a telemetry sample (fixed size, real-time safe).
   hil_lcm::plant_state_t telemetry_sample(double target_slip) const noexcept;
+  // The integrator's work since `since` (CVODE steps, RHS and Jacobian evaluations) as a
+  // real-time statistics sample stamped now; the caller adds its timing figures.
+  hil_lcm::rt_stats_t work_sample(const WorkCounters& since) const noexcept;
 
   bool valve_forced_neutral() const noexcept { return forced_neutral_; }
   double commanded_voltage_V() const noexcept { return command_V_; }

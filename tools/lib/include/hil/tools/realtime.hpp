@@ -11,6 +11,8 @@
 namespace hil::tools {
 
 std::int64_t monotonic_ns() noexcept;
+// CPU time of this process so far [s] (CLOCK_PROCESS_CPUTIME_ID), for cost figures.
+double process_cpu_seconds() noexcept;
 // Sleeps until the absolute CLOCK_MONOTONIC time (EINTR is retried).
 void sleep_until_ns(std::int64_t deadline_ns) noexcept;
 
