@@ -20,11 +20,16 @@ hil_add_can_codec_library(hil_can_codec
   NAMESPACE hil::bridge::db
   SOURCES src/e2e.cpp)
 
+# The fault model: the schedule's reader and the bus-fault injector (pure: no I/O).
+add_library(hil_faults STATIC src/faults.cpp)
+target_include_directories(hil_faults PUBLIC include)
+target_link_libraries(hil_faults PUBLIC hil_can_codec hil_runtime PRIVATE hil_warnings)
+
 # Transports, and the operator's node (HostCommand) with the controller name table.
 add_library(hil_can_bus STATIC src/can_bus.cpp src/socket_can_bus.cpp src/udp_can_bus.cpp src/open_bus.cpp
-  src/in_memory_can_bus.cpp src/host_node.cpp src/controllers.cpp)
+  src/in_memory_can_bus.cpp src/host_node.cpp src/controllers.cpp src/fault_bus.cpp)
 target_include_directories(hil_can_bus PUBLIC include)
-target_link_libraries(hil_can_bus PUBLIC hil_can_codec hil_runtime PRIVATE msgpackc-cxx hil_warnings)
+target_link_libraries(hil_can_bus PUBLIC hil_can_codec hil_faults hil_runtime PRIVATE msgpackc-cxx hil_warnings)
 
 
 # Telemetry: LCM message types compiled by lcm-gen at build time (into the build tree), and the

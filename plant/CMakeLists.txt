@@ -18,13 +18,14 @@ target_link_libraries(hil_plant_integrator
 # config/plant.toml and scenario files: plain structs (no SUNDIALS); the ECU's calibration reads
 # the tractor's nominal parameters through it too.
 add_library(hil_plant_config STATIC src/config.cpp src/scenario.cpp src/profile.cpp)
-target_link_libraries(hil_plant_config PUBLIC hil_plant_model hil_runtime PRIVATE hil_warnings)
+target_link_libraries(hil_plant_config PUBLIC hil_plant_model hil_runtime hil_faults PRIVATE hil_warnings)
 
 # The plant side of a run: the assembly (calibrated parameters, initial state, integrator), the
 # plant record, the CAN node and the executive of the period.
 add_library(hil_plant STATIC
   src/assembly.cpp
   src/io.cpp
+  src/io_faults.cpp
   src/record.cpp
   src/node.cpp
   src/executive.cpp)

@@ -57,6 +57,7 @@ PlantExecutive::PlantExecutive(PlantAssembly& plant, bridge::CanBus& bus, const 
                     plant.seed()),
       latency_(plant.profile().latency, plant.integrator().settings().tick_s, kSampleToValveFrameBits,
                bridge::db::kBusBitrate_bps, plant.seed()),
+      io_faults_(plant.scenario().faults, plant.integrator().settings().tick_s, plant.seed()),
       applied_(static_cast<std::size_t>(std::max<std::int64_t>(1, settings.ticks_per_period))),
       valve_V_(applied_.size()),
       held_until_(applied_.size()) {
@@ -65,7 +66,7 @@ PlantExecutive::PlantExecutive(PlantAssembly& plant, bridge::CanBus& bus, const 
 
 bool PlantExecutive::await_answer(const PlantPacing& pacing, std::uint8_t echo, std::int64_t now_ns) noexcept {
   if (const auto* fast = std::get_if<AsFastAsPossible>(&pacing)) {
-    if (fast->peer != nullptr) fast->peer->run_pending();
+    if (fast->peer != nullptr) fast->peer->run_pending(now_ns);
     return node_.receive(now_ns, echo);
   }
   const auto* lockstep = std::get_if<Lockstep>(&pacing);
@@ -132,7 +133,9 @@ PlantRun PlantExecutive::run(const PlantPacing& pacing) {
       target = plant_.target_slip().value(integ.time_s());
       if (host_) (void)host_->update(target);
       const std::int64_t latency_ticks = latency_.ticks(k);
-      (void)node_.send_sensors(sensors_.measure(), latency_ticks);
+      const MeasuredSignals& measured = sensors_.measure();
+      (void)node_.send_sensors(
+          io_faults_.empty() ? measured : io_faults_.apply_sensors(integ.tick() * tick_ns, measured), latency_ticks);
       ++r.counters.periods;
       if (!real_time) {
         const std::uint8_t echo = node_.send_sync(k, period_ns, latency_ticks);
@@ -143,7 +146,8 @@ PlantRun PlantExecutive::run(const PlantPacing& pacing) {
     if (real_time) {
       (void)node_.receive(now_ns);  // commands arrive at any time
       applied = node_.apply(integ.tick(), now_ns);
-      integ.set_valve_voltage(valve_driver_.update(applied.voltage_V));
+      const double v = valve_driver_.update(applied.voltage_V);
+      integ.set_valve_voltage(io_faults_.has_valve_faults() ? io_faults_.apply_valve(integ.tick() * tick_ns, v) : v);
     } else {
       // Outside real time every command of the period is in at its start: apply its ticks
       // ahead, so that the integrator knows how long each voltage holds and CVODE need not stop
@@ -156,6 +160,7 @@ PlantRun PlantExecutive::run(const PlantPacing& pacing) {
           const auto jj = static_cast<std::size_t>(j);
           applied_[jj] = node_.apply(k0 + j, (k0 + j) * tick_ns);
           valve_V_[jj] = valve_driver_.update(applied_[jj].voltage_V);
+          if (io_faults_.has_valve_faults()) valve_V_[jj] = io_faults_.apply_valve((k0 + j) * tick_ns, valve_V_[jj]);
         }
         held_until_[static_cast<std::size_t>(n - 1)] = k0 + n;
         for (std::int64_t j = n - 2; j >= 0; --j) {

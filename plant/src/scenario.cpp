@@ -90,19 +90,48 @@ SignalSpec read_signal(TomlReader t, const Range& r, const std::filesystem::path
 
 }  // namespace
 
-Scenario load_scenario(const std::filesystem::path& path) {
+namespace {
+
+Scenario load_scenario_at_depth(const std::filesystem::path& path, int depth) {
   TomlReader root = TomlReader::open(path);
   Scenario s;
+  const auto dir = path.parent_path();
+  bool have_base = false;
+  if (root.has("base")) {
+    const std::filesystem::path base = dir / root.any_string("base", "the scenario this one is based on");
+    if (depth >= 8)
+      throw ConfigError(root.where("base") + ": scenarios based on each other more than 8 deep (a cycle?)");
+    s = load_scenario_at_depth(base, depth + 1);
+    s.base = base;
+    have_base = true;
+  }
   s.name = path.stem().string();
   s.path = path;
-  s.description = root.any_string("description", "what this scenario is");
-  s.duration_s = root.number("duration_s", "s", 1e-3, 1e6, "run duration");
-  const auto dir = path.parent_path();
-  s.soil_k = read_signal(root.section("soil_specific_resistance"), Range{"N/m^2", 0.0, 200000.0}, dir);
-  s.target_slip = read_signal(root.section("target_slip"), Range{"1", 0.0, 0.9}, dir);
+  if (!have_base || root.has("description")) s.description = root.any_string("description", "what this scenario is");
+  if (!have_base || root.has("duration_s")) s.duration_s = root.number("duration_s", "s", 1e-3, 1e6, "run duration");
+  if (!have_base || root.has("soil_specific_resistance")) {
+    s.soil_k = read_signal(root.section("soil_specific_resistance"), Range{"N/m^2", 0.0, 200000.0}, dir);
+  }
+  if (!have_base || root.has("target_slip")) {
+    s.target_slip = read_signal(root.section("target_slip"), Range{"1", 0.0, 0.9}, dir);
+  }
+  for (auto& f : bridge::read_faults(root, s.duration_s)) s.faults.push_back(std::move(f));
+  for (const auto& f : s.faults) {
+    if (f.start_ns > std::llround(s.duration_s * 1e9)) {
+      throw ConfigError(path.string() + ": [[faults]] " + f.label + " starts after the end of the run (" +
+                        std::to_string(s.duration_s) + " s)");
+    }
+  }
+  // A test case's own tables (hil test reads them).
+  root.skip("test");
+  root.skip("expect");
   root.finish();
   return s;
 }
+
+}  // namespace
+
+Scenario load_scenario(const std::filesystem::path& path) { return load_scenario_at_depth(path, 0); }
 
 std::vector<std::filesystem::path> scenario_data_files(const Scenario& s) {
   std::vector<std::filesystem::path> files;

@@ -189,6 +189,42 @@ std::string TomlReader::string(const std::string& key, const std::vector<std::st
   return v;
 }
 
+std::vector<TomlReader> TomlReader::tables(const std::string& name) {
+  std::vector<TomlReader> out;
+  if (!has(name)) return out;
+  const auto* n = static_cast<const toml::node*>(node(name));
+  read_.push_back(name);
+  const toml::array* a = n->as_array();
+  if (a == nullptr)
+    throw ConfigError(where(name) + ": expected an array of tables [[" + name + "]], got " + describe(*n));
+  std::size_t i = 0;
+  for (const toml::node& e : *a) {
+    ++i;
+    const std::string prefix = (prefix_.empty() ? name : prefix_ + "." + name) + "[" + std::to_string(i) + "]";
+    if (!e.is_table()) throw ConfigError(path_->string() + ": " + prefix + ": expected a table, got " + describe(e));
+    out.push_back(TomlReader(root_, e.as_table(), path_, prefix, docs_));
+  }
+  return out;
+}
+
+std::vector<std::string> TomlReader::strings(const std::string& key, const std::string& description) {
+  std::vector<std::string> out;
+  if (!has(key)) return out;
+  const auto* n = static_cast<const toml::node*>(node(key));
+  read_.push_back(key);
+  const toml::array* a = n->as_array();
+  if (a == nullptr)
+    throw ConfigError(where(key) + ": expected an array of strings (" + description + "), got " + describe(*n));
+  for (const toml::node& e : *a) {
+    if (!e.is_string()) {
+      throw ConfigError(where(key) + ": expected an array of strings (" + description + "), got an element " +
+                        describe(e));
+    }
+    out.push_back(*e.value<std::string>());
+  }
+  return out;
+}
+
 void TomlReader::finish() const {
   for (const auto& [k, v] : *table_) {
     const std::string key(k.str());

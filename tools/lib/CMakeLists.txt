@@ -9,6 +9,7 @@ add_library(hil_tools STATIC
   src/report.cpp
   src/paper_config.cpp
   src/telemetry_log.cpp
-  src/statistics.cpp)
+  src/statistics.cpp
+  src/test_case.cpp)
 target_include_directories(hil_tools PUBLIC include)
 target_link_libraries(hil_tools PUBLIC hil_plant hil_ecu_design hil_ecu_node hil_runtime CLI11::CLI11 PRIVATE hil_warnings)

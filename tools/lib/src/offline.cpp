@@ -1,33 +1,87 @@
 #include "hil/tools/offline.hpp"
 
+#include <memory>
 #include <optional>
 
 #include "hil/bridge/controllers.hpp"
+#include "hil/bridge/fault_bus.hpp"
 #include "hil/bridge/in_memory_can_bus.hpp"
 #include "hil/ecu/design.hpp"
 #include "hil/ecu/task.hpp"
 #include "hil/plant/assembly.hpp"
 #include "hil/runtime/clock.hpp"
 #include "hil/runtime/output.hpp"
+#include "hil/runtime/toml_reader.hpp"
 
 namespace hil::tools {
 namespace {
 
-// The ECU task as the plant executive's in-process peer.
+// One ECU process: its controllers, node and task (a restart builds a new one: a fresh start).
+struct EcuInstance {
+  EcuInstance(const ecu::EcuConfig& cfg, const plant::OperatingState& tractor, const ecu::EcuNodeSettings& settings,
+              bridge::CanBus& bus, std::int64_t start_ns, bridge::TelemetryPublisher* pub)
+      : controllers(cfg, tractor),
+        node(bus, controllers.raw, settings, start_ns),
+        task(node, bus, std::llround(cfg.period_s * 1e9), pub) {}
+  ecu::EcuControllers controllers;
+  ecu::EcuNode node;
+  ecu::EcuTask task;
+};
+
+// The ECU task as the plant executive's in-process peer, with the scenario's process faults on
+// ecud: killed at a time (its frames are no longer read), restarted (a new instance).
 class EcuPeer final : public plant::InProcessPeer {
  public:
-  explicit EcuPeer(ecu::EcuTask& task) noexcept : task_(task) {}
-  void run_pending() noexcept override { (void)task_.run_pending(); }
+  EcuPeer(const ecu::EcuConfig& cfg, const plant::OperatingState& tractor, const ecu::EcuNodeSettings& settings,
+          bridge::CanBus& bus, bridge::TelemetryPublisher* pub, const std::vector<bridge::FaultSpec>& faults)
+      : cfg_(cfg), tractor_(tractor), settings_(settings), bus_(bus), pub_(pub) {
+    for (const auto& f : faults) {
+      if (f.layer() == bridge::FaultLayer::kProcess && f.process == bridge::ProcessTarget::kEcud) down_.push_back(f);
+    }
+    ecu_ = std::make_unique<EcuInstance>(cfg_, tractor_, settings_, bus_, 0, pub_);
+  }
+  void run_pending(std::int64_t now_ns) noexcept override {
+    bool dead = false;
+    for (const auto& f : down_) dead = dead || f.active(now_ns);
+    if (dead) {
+      if (ecu_) {
+        add_counters();
+        ecu_.reset();
+      }
+      bridge::CanFrame fr{};
+      bridge::RxTimestamp ts{};
+      while (bus_.receive(fr, ts) == bridge::BusStatus::kOk) {
+      }  // nobody reads: the frames are gone when a new process opens the bus
+      return;
+    }
+    if (!ecu_) ecu_ = std::make_unique<EcuInstance>(cfg_, tractor_, settings_, bus_, now_ns, pub_);
+    (void)ecu_->task.run_pending();
+  }
+  [[nodiscard]] std::uint64_t periods_in_safe() {
+    add_counters();
+    return periods_in_safe_;
+  }
 
  private:
-  ecu::EcuTask& task_;
+  void add_counters() {
+    if (ecu_) periods_in_safe_ += ecu_->node.counters().periods_in_safe - counted_;
+    counted_ = ecu_ ? ecu_->node.counters().periods_in_safe : 0;
+  }
+  const ecu::EcuConfig& cfg_;
+  plant::OperatingState tractor_;
+  ecu::EcuNodeSettings settings_;
+  bridge::CanBus& bus_;
+  bridge::TelemetryPublisher* pub_;
+  std::vector<bridge::FaultSpec> down_;
+  std::unique_ptr<EcuInstance> ecu_;
+  std::uint64_t periods_in_safe_ = 0, counted_ = 0;
 };
 
 }  // namespace
 
 OfflineRun run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig& ecu_cfg,
                        const plant::Scenario& scenario, const std::string& controller, const plant::Profile& profile,
-                       std::uint64_t seed, bridge::TelemetrySink* telemetry) {
+                       std::uint64_t seed, bridge::TelemetrySink* telemetry, std::vector<bridge::TappedFrame>* tap) {
   plant::PlantAssembly assembly(plant_cfg, scenario, profile, seed);
   const plant::OperatingState ecu_tractor = ecu::nominal_tractor(ecu_cfg);
   const auto controller_id = bridge::controller_id(controller);
@@ -36,21 +90,31 @@ OfflineRun run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig
   es.periods = plant::periods_in(scenario.duration_s, ecu_cfg.period_s);
   es.controller = controller_id;
   es.controller_name = controller;
+  for (const auto& f : scenario.faults) {
+    if (f.layer() == bridge::FaultLayer::kProcess && f.process == bridge::ProcessTarget::kPlantd) {
+      throw runtime::ConfigError(scenario.path.string() + ": [[faults]] " + f.label +
+                                 ": a plant kill needs separate processes (hil run / hil test lockstep)");
+    }
+  }
 
   // Offline there is no deadline: the hand-off waits instead of dropping, so the log is complete.
   std::optional<bridge::TelemetryPublisher> pub;
   if (telemetry != nullptr) pub.emplace(*telemetry, 8192, bridge::TelemetryPublisher::WhenFull::kWait);
   bridge::TelemetryPublisher* pub_ptr = pub ? &*pub : nullptr;
 
-  // Plant (and its host node) and ECU on one in-memory bus.
-  bridge::InMemoryCanBus bus(2);
-  ecu::EcuControllers controllers(ecu_cfg, ecu_tractor);
-  ecu::EcuNode ecu_node(bus.endpoint(1), controllers.raw,
-                        ecu::ecu_node_settings(ecu_cfg, ecu_tractor, controller_id, assembly.target_slip().value(0.0)),
-                        0);
-  ecu::EcuTask ecu_task(ecu_node, bus.endpoint(1), std::llround(ecu_cfg.period_s * 1e9), pub_ptr);
-  EcuPeer peer(ecu_task);
-  plant::PlantExecutive exec(assembly, bus.endpoint(0), plant::PlantNodeSettings{}, es, pub_ptr);
+  // Plant (and its host node) and ECU on one in-memory bus; with bus faults (or a tap) through the
+  // injector, a third endpoint being the flooding sender.
+  const bool faulty = tap != nullptr || !bridge::faults_of(scenario.faults, bridge::FaultLayer::kBus).empty();
+  bridge::InMemoryCanBus bus(faulty ? 3 : 2);
+  bridge::BusFaultInjector injector(scenario.faults, seed);
+  std::optional<bridge::FaultyBus> faulty_bus;
+  if (faulty) faulty_bus.emplace(bus.endpoint(0), bus.endpoint(1), bus.endpoint(2), injector, tap);
+  bridge::CanBus& plant_bus = faulty ? faulty_bus->plant_endpoint() : bus.endpoint(0);
+  bridge::CanBus& ecu_bus = faulty ? faulty_bus->ecu_endpoint() : bus.endpoint(1);
+  EcuPeer peer(ecu_cfg, ecu_tractor,
+               ecu::ecu_node_settings(ecu_cfg, ecu_tractor, controller_id, assembly.target_slip().value(0.0)), ecu_bus,
+               pub_ptr, scenario.faults);
+  plant::PlantExecutive exec(assembly, plant_bus, plant::PlantNodeSettings{}, es, pub_ptr);
 
   OfflineRun r;
   r.controller = controller;
@@ -60,8 +124,9 @@ OfflineRun run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig
   const double cpu0 = runtime::process_cpu_seconds();
   r.plant = exec.run(plant::AsFastAsPossible{&peer});
   r.cpu_s = runtime::process_cpu_seconds() - cpu0;
-  r.ecu_periods_in_safe = ecu_node.counters().periods_in_safe;
+  r.ecu_periods_in_safe = peer.periods_in_safe();
   r.plant_neutral_ticks = exec.node().counters().neutral_ticks;
+  r.injector = injector.counters();
   if (pub) {
     pub->stop();
     const auto c = pub->counters();

@@ -66,6 +66,10 @@ class CanBus {
   // Whether receive() stamps frames with the wall clock (CLOCK_REALTIME) at their arrival.
   virtual bool has_wall_clock_timestamps() const noexcept { return false; }
 
+  // A file descriptor that poll() reports readable when receive() has something (-1: none; use
+  // wait()). For programs that serve several buses at once (the fault gateway).
+  virtual int poll_fd() const noexcept { return -1; }
+
   // For messages and logs, e.g. "vcan0" or "memory[1]".
   virtual const char* name() const noexcept = 0;
 

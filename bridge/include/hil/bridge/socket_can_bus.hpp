@@ -40,6 +40,7 @@ class SocketCanBus final : public CanBus {
   BusStatus receive(CanFrame& frame, RxTimestamp& timestamp) noexcept override;
   bool wait(std::chrono::nanoseconds timeout) noexcept override;
   bool has_wall_clock_timestamps() const noexcept override { return true; }
+  int poll_fd() const noexcept override { return fd_; }
   BusCounters counters() const noexcept override { return counters_; }
   const char* name() const noexcept override { return interface_name_.c_str(); }
 

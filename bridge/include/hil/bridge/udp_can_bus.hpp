@@ -90,6 +90,7 @@ class UdpMulticastBus final : public CanBus {
   BusStatus receive(CanFrame& frame, RxTimestamp& timestamp) noexcept override;
   bool wait(std::chrono::nanoseconds timeout) noexcept override;
   bool has_wall_clock_timestamps() const noexcept override { return true; }
+  int poll_fd() const noexcept override { return rx_fd_; }
   BusCounters counters() const noexcept override { return counters_; }
   // "udp://239.74.163.2:43113", as parse_udp_bus_spec reads it.
   const char* name() const noexcept override { return name_.c_str(); }

@@ -32,17 +32,19 @@
 #include "hil/bridge/telemetry.hpp"
 #include "hil/plant/assembly.hpp"
 #include "hil/plant/io.hpp"
+#include "hil/plant/io_faults.hpp"
 #include "hil/plant/node.hpp"
 #include "hil/runtime/clock.hpp"
 #include "hil/runtime/timing.hpp"
 
 namespace hil::plant {
 
-// The ECU's part in a single-process run: runs its task on the frames sent so far.
+// The ECU's part in a single-process run: runs its task on the frames sent so far, at the
+// simulated time `now_ns` of the period they belong to.
 class InProcessPeer {
  public:
   virtual ~InProcessPeer() = default;
-  virtual void run_pending() noexcept = 0;
+  virtual void run_pending(std::int64_t now_ns) noexcept = 0;
 };
 
 struct AsFastAsPossible {
@@ -115,6 +117,7 @@ class PlantExecutive {
   SensorSuite sensors_;
   ValveDriver valve_driver_;
   LatencyModel latency_;
+  IoFaults io_faults_;  // the scenario's sensor and valve faults
   // Outside real time, a period's commands and valve voltages, applied ahead at its start (sized
   // at construction): what the integrator holds and for how long.
   std::vector<AppliedCommand> applied_;

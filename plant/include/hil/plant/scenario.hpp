@@ -1,10 +1,15 @@
 // Scenario files (config/scenarios/NAME.toml): the duration and the input signals of a run (soil
-// specific resistance, target slip). Configure-time code: allocates, throws runtime::ConfigError.
+// specific resistance, target slip), and its fault schedule ([[faults]], bridge/faults.hpp).
+// `base = "other.toml"` (relative to the file) takes the duration, the signals and the faults of
+// another scenario; what the file gives itself replaces them (faults are added). A test case
+// (`hil test`) is a scenario with [test] and [[expect]] tables, which only hil test reads.
+// Configure-time code: allocates, throws runtime::ConfigError.
 #pragma once
 
 #include <filesystem>
 #include <string>
 
+#include "hil/bridge/faults.hpp"
 #include "hil/plant/signal.hpp"
 
 namespace hil::plant {
@@ -16,6 +21,8 @@ struct Scenario {
   double duration_s = 0.0;
   SignalSpec soil_k;       // soil specific resistance, N/m^2
   SignalSpec target_slip;  // 1
+  std::vector<bridge::FaultSpec> faults;
+  std::filesystem::path base;  // the scenario it is based on, if any
 };
 
 [[nodiscard]] Scenario load_scenario(const std::filesystem::path& path);

@@ -21,6 +21,7 @@ enum class SeedStream : std::uint64_t {
   kEngine = 25,
   kValveDriver = 30,
   kLatency = 31,
+  kFaults = 40,
 };
 
 [[nodiscard]] constexpr std::uint64_t derive_seed(std::uint64_t run_seed, SeedStream stream) noexcept {

@@ -59,6 +59,13 @@ class TomlReader {
   std::string string(const std::string& key, const std::vector<std::string>& allowed, const std::string& description);
   std::string any_string(const std::string& key, const std::string& description);
 
+  // An array of tables [[name]] (missing: empty). Each reader's prefix is "name[i]" (1-based).
+  std::vector<TomlReader> tables(const std::string& name);
+  // An array of strings (missing: empty).
+  std::vector<std::string> strings(const std::string& key, const std::string& description);
+  // Marks a key as read by another reader of the same file (e.g. a tool's own tables).
+  void skip(const std::string& key) { read_.push_back(key); }
+
   // Rejects every key of this table (not of sub-tables already opened) that was not read.
   void finish() const;
 

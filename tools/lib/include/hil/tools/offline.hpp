@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "hil/bridge/fault_bus.hpp"
 #include "hil/bridge/telemetry.hpp"
 #include "hil/ecu/config.hpp"
 #include "hil/plant/config.hpp"
@@ -25,16 +26,21 @@ struct OfflineRun {
   std::uint64_t ecu_periods_in_safe = 0;
   std::uint64_t plant_neutral_ticks = 0;  // command timeout / start-up recovery
   double cpu_s = 0.0;
+  bridge::InjectorCounters injector;  // the scenario's bus faults
 };
 
 // `profile` and `seed`: the bench's realism and the run's seed (plant side: sensors, valve
 // driver, latency, field, perturbation); the ECU calibrates from its own nominal tractor
 // (ecu_cfg.tractor_file). `telemetry`: if given, every period's plant and ECU records, the
 // plant's integrator work and the run events go to it (as plantd and ecud publish them); a
-// failed write is an OutputError.
+// failed write is an OutputError. The scenario's faults act as in a HIL run: bus faults through
+// the injector between the two nodes (fault_bus.hpp), I/O faults in the plant's executive, ecud's
+// kill and restart on the ECU task (a plant kill needs separate processes: ConfigError). `tap`:
+// if given, every frame as delivered, with its time.
 [[nodiscard]] OfflineRun run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig& ecu_cfg,
                                      const plant::Scenario& scenario, const std::string& controller,
                                      const plant::Profile& profile, std::uint64_t seed,
-                                     bridge::TelemetrySink* telemetry = nullptr);
+                                     bridge::TelemetrySink* telemetry = nullptr,
+                                     std::vector<bridge::TappedFrame>* tap = nullptr);
 
 }  // namespace hil::tools
