@@ -6,8 +6,9 @@ target_link_libraries(hil PRIVATE hil_can_bus)
 target_link_libraries(hil PRIVATE hil_alloc_counter)
 # `hil run` starts the daemons from the build tree unless --plantd/--ecud say otherwise.
 target_compile_definitions(hil PRIVATE HIL_PLANTD_PATH="$<TARGET_FILE:plantd>" HIL_ECUD_PATH="$<TARGET_FILE:ecud>"
+  HIL_GATEWAYD_PATH="$<TARGET_FILE:hil-gatewayd>"
   HIL_PLOT_SCRIPT="${HIL_SOURCE_DIR}/tools/plots/plot_paper.py")
-add_dependencies(hil plantd ecud)
+add_dependencies(hil plantd ecud hil-gatewayd)
 # One translation unit for the subcommands: CLI11 is header-only and dominates the compile time
 # of each of them (a CI machine has two cores).
 # (The lint build turns it off: clang-tidy reads each source on its own.)

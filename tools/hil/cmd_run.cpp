@@ -7,6 +7,7 @@
 //
 // Exit codes: 0 ok; 1 a daemon failed; 2 configuration error; 3 no such CAN interface; 5 a recorder
 // failed to start or died during the run (the run's data may be incomplete); 130 interrupted.
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -14,12 +15,14 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
 #include "hil/bridge/controllers.hpp"
+#include "hil/bridge/fault_bus.hpp"
 #include "hil/bridge/open_bus.hpp"
 #include "hil/bridge/records.hpp"
 #include "hil/bridge/telemetry.hpp"
@@ -72,22 +75,6 @@ void check_recorders(std::vector<Recorder>& recorders) {
   }
 }
 
-// Waits for `p`, forwarding the first stop request as SIGTERM to it and `also`; watches the
-// recorders meanwhile.
-int wait_daemon(ChildProcess& p, ChildProcess* also, std::vector<Recorder>& recorders) {
-  bool forwarded = false;
-  while (true) {
-    if (const auto st = p.poll()) return *st;
-    if (runtime::stop_requested() && !forwarded) {
-      p.signal(SIGTERM);
-      if (also != nullptr) also->signal(SIGTERM);
-      forwarded = true;
-    }
-    check_recorders(recorders);
-    std::this_thread::sleep_for(kPoll);
-  }
-}
-
 // Copies the run's inputs into the run folder: the scenario (with the CSV tables it reads, at the
 // same relative place) and both configs.
 void copy_inputs(const plant::Scenario& scenario, const fs::path& plant_cfg, const fs::path& ecu_cfg,
@@ -113,14 +100,66 @@ void copy_inputs(const plant::Scenario& scenario, const fs::path& plant_cfg, con
 // This program, to start `hil can-log` from.
 fs::path self_exe() { return fs::read_symlink("/proc/self/exe"); }
 
+// The scenario's process faults on the bench's clock: in lockstep the simulated time of the
+// plant's LockstepSync frames (a listener on its bus), in real time the wall clock since the
+// plant started.
+class ProcessFaults {
+ public:
+  struct Action {
+    bool kill;  // else: start ecud again
+    bridge::ProcessTarget target;
+    double at_s;
+    std::string label;
+  };
+  ProcessFaults(const std::vector<bridge::FaultSpec>& faults, bool lockstep, const std::string& bus) {
+    for (const auto& f : faults) {
+      if (f.layer() != bridge::FaultLayer::kProcess) continue;
+      pending_.push_back({true, f.process, static_cast<double>(f.start_ns) * 1e-9, f.label});
+      if (f.kind == bridge::FaultKind::kRestart) {
+        pending_.push_back({false, f.process, static_cast<double>(f.end_ns) * 1e-9, f.label});
+      }
+    }
+    std::stable_sort(pending_.begin(), pending_.end(),
+                     [](const Action& a, const Action& b) { return a.at_s < b.at_s; });
+    if (!pending_.empty() && lockstep) listener_ = bridge::open_can_bus(bus, 4 << 20);
+    start_ = std::chrono::steady_clock::now();
+  }
+  // Waits up to `poll` and returns the actions now due, in order.
+  std::vector<Action> due(std::chrono::milliseconds poll) {
+    if (!listener_) {
+      std::this_thread::sleep_for(poll);
+      now_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    } else {
+      if (listener_->wait(poll)) {
+        bridge::CanFrame f{};
+        bridge::RxTimestamp ts{};
+        while (listener_->receive(f, ts) == bridge::BusStatus::kOk) (void)clock_.observe(f);
+      }
+      now_s_ = static_cast<double>(clock_.now_ns()) * 1e-9 - 0.01;  // the last sync's own period
+    }
+    std::vector<Action> out;
+    while (next_ < pending_.size() && pending_[next_].at_s <= now_s_ + 1e-9) out.push_back(pending_[next_++]);
+    return out;
+  }
+
+ private:
+  std::vector<Action> pending_;
+  std::size_t next_ = 0;
+  std::unique_ptr<bridge::CanBus> listener_;
+  bridge::SyncClock clock_;
+  std::chrono::steady_clock::time_point start_;
+  double now_s_ = 0.0;
+};
+
 }  // namespace
 
 void add_run_command(CLI::App& app) {
   struct Options {
-    std::string can = "vcan0", scenario, controller = "smc", plant, ecu, out, overrun = "log";
-    std::string plantd = HIL_PLANTD_PATH, ecud = HIL_ECUD_PATH, lcm_url = bridge::kDefaultLcmUrl;
+    std::string can = "vcan0", ecu_can, scenario, controller = "smc", plant, ecu, out, overrun = "log";
+    std::string plantd = HIL_PLANTD_PATH, ecud = HIL_ECUD_PATH, gatewayd = HIL_GATEWAYD_PATH;
+    std::string lcm_url = bridge::kDefaultLcmUrl;
     bool lockstep = false, json = false, mlock = false, record = true;
-    double duration_s = 0.0;
+    double duration_s = 0.0, lockstep_timeout_s = 2.0;
     int priority = 0;
     BenchOptions bench;
   };
@@ -133,7 +172,13 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--controller", o->controller, "smc | fuzzy-pid | pid")
       ->check(CLI::IsMember(bridge::controller_names()))
       ->capture_default_str();
+  cmd->add_option("--ecu-can", o->ecu_can,
+                  "run ecud on this bus and join it to --can through the fault gateway (hil-gatewayd), which applies "
+                  "the scenario's bus faults; needed when the scenario has any");
   cmd->add_flag("--lockstep", o->lockstep, "deterministic: the plant advances a period only when the ECU has answered");
+  cmd->add_option("--lockstep-timeout", o->lockstep_timeout_s,
+                  "lockstep: wall time the plant waits for the ECU's answer per period [s]")
+      ->capture_default_str();
   cmd->add_flag("--json", o->json, "print the metrics as JSON");
   cmd->add_option("--duration", o->duration_s, "override the scenario's duration [s]");
   cmd->add_option("--config", o->plant, "plant parameter file")->capture_default_str();
@@ -144,6 +189,7 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--rt-priority", o->priority, "SCHED_FIFO priority of the daemons (0: normal)");
   cmd->add_option("--plantd", o->plantd, "plantd binary")->capture_default_str();
   cmd->add_option("--ecud", o->ecud, "ecud binary")->capture_default_str();
+  cmd->add_option("--gatewayd", o->gatewayd, "hil-gatewayd binary")->capture_default_str();
   cmd->add_option("--lcm-url", o->lcm_url, "LCM URL of the telemetry (recorded by lcm-logger)")->capture_default_str();
   cmd->add_flag("!--no-record", o->record, "do not start lcm-logger and candump");
   add_bench_options(cmd, o->bench);
@@ -156,7 +202,22 @@ void add_run_command(CLI::App& app) {
     (void)runtime::parse_overrun_policy(o->overrun);
     const auto profile = load_bench_profile(o->bench);
     if (o->duration_s > 0) scenario.duration_s = o->duration_s;
+    const bool bus_faults = !bridge::faults_of(scenario.faults, bridge::FaultLayer::kBus).empty();
+    if (bus_faults && o->ecu_can.empty()) {
+      throw runtime::ConfigError(o->scenario +
+                                 ": the scenario has bus faults ([[faults]]): give the ECU its own bus with --ecu-can "
+                                 "(e.g. vcan1); the fault gateway joins it to " +
+                                 o->can);
+    }
+    if (!o->ecu_can.empty() && o->ecu_can == o->can) {
+      throw runtime::ConfigError("--ecu-can " + o->ecu_can + " is the plant's bus (--can): it must be another one");
+    }
     std::string reason;
+    if (!o->ecu_can.empty() && !bridge::can_bus_available(o->ecu_can, &reason)) {
+      std::fprintf(stderr, "hil run: CAN bus %s (--ecu-can) is not usable: %s\n%s", o->ecu_can.c_str(), reason.c_str(),
+                   bridge::bus_setup_hint(o->ecu_can).c_str());
+      throw CommandResult{3};
+    }
     if (!bridge::can_bus_available(o->can, &reason)) {
       std::fprintf(stderr,
                    "hil run: CAN bus %s is not usable: %s\n%s"
@@ -181,9 +242,10 @@ void add_run_command(CLI::App& app) {
     }
 
     runtime::install_stop_handlers();
+    const std::string& ecu_bus = o->ecu_can.empty() ? o->can : o->ecu_can;
     std::vector<std::string> ecud = {o->ecud,
                                      "--can",
-                                     o->can,
+                                     ecu_bus,
                                      "--ecu-config",
                                      o->ecu,
                                      "--controller",
@@ -217,6 +279,24 @@ void add_run_command(CLI::App& app) {
                                        profile.path.string(),
                                        "--seed",
                                        std::to_string(o->bench.seed)};
+    if (o->lockstep) plantd.insert(plantd.end(), {"--lockstep-timeout", std::to_string(o->lockstep_timeout_s)});
+    std::vector<std::string> gateway;
+    if (!o->ecu_can.empty()) {
+      gateway = {o->gatewayd,
+                 "--plant-can",
+                 o->can,
+                 "--ecu-can",
+                 o->ecu_can,
+                 "--scenario",
+                 o->scenario,
+                 "--seed",
+                 std::to_string(o->bench.seed),
+                 "--summary-json",
+                 (dir / "gateway_summary.json").string(),
+                 "--ready-file",
+                 (dir / "gateway.ready").string()};
+      if (o->lockstep) gateway.push_back("--lockstep");
+    }
     for (auto* v : {&ecud, &plantd}) {
       v->insert(v->end(), {"--lcm-url", o->lcm_url});
       if (o->lockstep) v->push_back("--lockstep");
@@ -256,8 +336,15 @@ void add_run_command(CLI::App& app) {
       if (bridge::is_udp_bus_spec(o->can)) {
         start("CAN log", self_exe().string(), "", {"can-log", "--can", o->can, "--dir", dir.string()},
               dir / "candump.stderr", dir);
+        if (!o->ecu_can.empty()) {  // the ECU's side of the gateway, in its own folder
+          fs::create_directories(dir / "ecu_bus");
+          start("CAN log (ECU side)", self_exe().string(), "",
+                {"can-log", "--can", o->ecu_can, "--dir", (dir / "ecu_bus").string()}, dir / "candump-ecu.stderr", dir);
+        }
       } else {
-        start("CAN log", "candump", "can-utils", {"-l", "-r", "4194304", o->can}, dir / "candump.stderr", dir);
+        std::vector<std::string> args = {"-l", "-r", "4194304", o->can};
+        if (!o->ecu_can.empty()) args.push_back(o->ecu_can);  // one log, each line names its interface
+        start("CAN log", "candump", "can-utils", args, dir / "candump.stderr", dir);
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let them subscribe
       check_recorders(recorders);
@@ -281,31 +368,83 @@ void add_run_command(CLI::App& app) {
       throw CommandResult{kExitRecorderFailed};
     }
 
-    fs::remove(dir / "ecud.ready");
-    ChildProcess ecu = ChildProcess::spawn(ecud, {{}, {}, dir / "ecud.log", false});
-    // The plant starts once the ECU listens (else the first sensor frames go unanswered).
-    const auto ready_deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-    while (!fs::exists(dir / "ecud.ready")) {
-      if (ecu.poll() || runtime::stop_requested() || std::chrono::steady_clock::now() > ready_deadline) {
-        ecu.signal(SIGTERM);
-        (void)ecu.wait();
-        stop_recorders();
-        std::fprintf(stderr, "hil run: ecud did not come up; its log:\n");
-        print_tail(dir / "ecud.log", stderr);
-        throw CommandResult{runtime::stop_requested() ? kExitInterrupted : 1};
+    // A daemon that must be up (its ready file) before the next one starts.
+    const auto start_ready = [&](const std::vector<std::string>& argv, const std::string& name,
+                                 const fs::path& log) -> ChildProcess {
+      const fs::path ready = dir / (name + ".ready");
+      fs::remove(ready);
+      ChildProcess p = ChildProcess::spawn(argv, {{}, {}, log, false});
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+      while (!fs::exists(ready)) {
+        if (p.poll() || runtime::stop_requested() || std::chrono::steady_clock::now() > deadline) {
+          p.signal(SIGTERM);
+          (void)p.wait();
+          stop_recorders();
+          std::fprintf(stderr, "hil run: %s did not come up; its log:\n", name.c_str());
+          print_tail(log, stderr);
+          throw CommandResult{runtime::stop_requested() ? kExitInterrupted : 1};
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
+      return p;
+    };
+    std::optional<ChildProcess> gw;
+    if (!gateway.empty()) gw = start_ready(gateway, "gateway", dir / "gateway.log");
+    // The plant starts once the ECU listens (else the first sensor frames go unanswered).
+    ChildProcess ecu = start_ready(ecud, "ecud", dir / "ecud.log");
     ChildProcess plant = ChildProcess::spawn(plantd, {{}, {}, dir / "plantd.log", false});
-    const int plant_rc = wait_daemon(plant, &ecu, recorders);
+    ProcessFaults process_faults(scenario.faults, o->lockstep, o->can);
+    int ecu_restarts = 0;
+    bool plant_killed = false, ecu_killed = false;
+    const int plant_rc = [&] {
+      bool forwarded = false;
+      while (true) {
+        if (const auto st = plant.poll()) return *st;
+        if (runtime::stop_requested() && !forwarded) {
+          plant.signal(SIGTERM);
+          ecu.signal(SIGTERM);
+          forwarded = true;
+        }
+        check_recorders(recorders);
+        // The scenario's process faults, at their time on the bench's clock.
+        for (const auto& action : process_faults.due(kPoll)) {
+          if (action.kill) {
+            ChildProcess& victim = action.target == bridge::ProcessTarget::kEcud ? ecu : plant;
+            std::fprintf(stderr, "hil run: fault %s: kill -9 %s at %.3f s\n", action.label.c_str(),
+                         victim.name().c_str(), action.at_s);
+            victim.signal(SIGKILL);
+            (void)victim.wait();
+            (action.target == bridge::ProcessTarget::kEcud ? ecu_killed : plant_killed) = true;
+          } else {
+            std::fprintf(stderr, "hil run: fault %s: ecud starts again at %.3f s\n", action.label.c_str(), action.at_s);
+            ++ecu_restarts;
+            ecu = start_ready(ecud, "ecud", dir / ("ecud-restart-" + std::to_string(ecu_restarts) + ".log"));
+            ecu_killed = false;
+          }
+        }
+      }
+    }();
+    if (plant_killed) {  // the ECU's reaction to the lost plant, on its own clock
+      std::this_thread::sleep_for(std::chrono::seconds(1));
+    }
     ecu.signal(SIGTERM);
     const int ecu_rc = ecu.wait();
+    int gw_rc = 0;
+    if (gw) {
+      gw->signal(SIGTERM);
+      gw_rc = gw->wait();
+    }
     stop_recorders();
-    std::fprintf(stderr, "hil run: plantd exited %d, ecud exited %d\n", plant_rc, ecu_rc);
+    std::fprintf(stderr, "hil run: plantd exited %d, ecud exited %d%s\n", plant_rc, ecu_rc,
+                 gw ? (", hil-gatewayd exited " + std::to_string(gw_rc)).c_str() : "");
     std::fprintf(stderr, "plantd log:\n");
     print_tail(dir / "plantd.log", stderr);
     std::fprintf(stderr, "ecud log:\n");
     print_tail(dir / "ecud.log", stderr);
+    if (gw) {
+      std::fprintf(stderr, "hil-gatewayd log:\n");
+      print_tail(dir / "gateway.log", stderr);
+    }
     if (o->record && !recorder_failed) {
       bool can_log = false;
       for (const auto& e : fs::directory_iterator(dir)) {
@@ -358,7 +497,10 @@ void add_run_command(CLI::App& app) {
       tools::print_metrics_table(stdout, {{o->controller + (o->lockstep ? " (HIL lockstep)" : " (HIL real time)"), m}});
     }
     if (runtime::stop_requested()) throw CommandResult{kExitInterrupted};
-    const bool daemons_ok = plant_rc == 0 && (ecu_rc == 0 || ecu_rc == 128 + SIGTERM);
+    // A daemon the scenario killed ends with SIGKILL; that is the test, not a failure.
+    const bool plant_ok = plant_rc == 0 || (plant_killed && plant_rc == 128 + SIGKILL);
+    const bool ecu_ok = ecu_rc == 0 || ecu_rc == 128 + SIGTERM || (ecu_killed && ecu_rc == 128 + SIGKILL);
+    const bool daemons_ok = plant_ok && ecu_ok && gw_rc == 0;
     if (!daemons_ok) throw CommandResult{1};
     if (recorder_failed) {
       std::fprintf(stderr, "hil run: a recorder failed (see above): the run's recording is incomplete\n");
