@@ -125,6 +125,19 @@ std::vector<FaultSpec> read_faults(TomlReader& root, double duration_s) {
     std::string target;
     switch (f.layer()) {
       case FaultLayer::kBus: {
+        if (f.kind == FaultKind::kFlood) {  // a third sender: any identifier, in the DBC or not
+          const std::string id = t.any_string("id", "the flooding sender's 11-bit identifier, e.g. \"0x000\"");
+          char* end = nullptr;
+          const unsigned long v = std::strtoul(id.c_str(), &end, 0);
+          if (end == id.c_str() || *end != '\0' || v > kMaxStandardId) {
+            throw ConfigError(t.where("id") + " = \"" + id + "\" is not an 11-bit identifier (0x000..0x7FF)");
+          }
+          f.frame_id = static_cast<std::uint32_t>(v);
+          f.rate_Hz = t.number("rate_Hz", "Hz", 1.0, 20000.0, "frames per second of the third sender");
+          f.dlc = static_cast<std::uint8_t>(t.has("dlc") ? t.integer("dlc", 0, 8, "DLC of its frames") : 8);
+          target = id;
+          break;
+        }
         const codec::MessageInfo& m = read_frame(t, "frame");
         f.frame_id = m.id;
         target = m.name;
@@ -192,11 +205,6 @@ std::vector<FaultSpec> read_faults(TomlReader& root, double duration_s) {
             if (t.has("recompute_crc")) {
               f.recompute_crc = t.boolean("recompute_crc", "true: the sender's data is wrong (E2E intact)");
             }
-            break;
-          }
-          case FaultKind::kFlood: {
-            f.rate_Hz = t.number("rate_Hz", "Hz", 1.0, 20000.0, "frames per second of the third sender");
-            f.dlc = static_cast<std::uint8_t>(t.has("dlc") ? t.integer("dlc", 0, 8, "DLC of its frames") : 8);
             break;
           }
           default:
@@ -355,6 +363,12 @@ void BusFaultInjector::advance(std::int64_t now_ns, FaultSink& out) noexcept {
 
 void BusFaultInjector::on_frame(Side to, const CanFrame& frame, std::int64_t now_ns, FaultSink& out) noexcept {
   ++counters_.frames_in;
+  // The lockstep clock is the bench's, not the system under test's: no fault touches it (a
+  // blocked sync would stop the ECU's time instead of starving it of frames).
+  if (frame.id == db::LockstepSync::kId) {
+    out.emit(to, frame);
+    return;
+  }
   CanFrame f = frame;
   bool drop = false, modified = false, reprotect = false;
   int copies = 1;

@@ -183,6 +183,12 @@ void EcuNode::run_period(std::int64_t now_ns, std::uint8_t echo) noexcept {
     if (st == RxStatus::kOutOfRange) faults |= Bit::kSignalOutOfRange;
     if (!checker_.valid(id)) faults |= Bit::kSensorInvalid;
   }
+  // A speed sensor that reports no measurement (the radar's or the wheel's valid bit clear): slip
+  // cannot be computed, the ECU does not control on it.
+  if (checker_.valid(db::SpeedSensors::kId) && (!raw_.ground_speed_valid || !raw_.wheel_speed_valid)) {
+    faults |= Bit::kSensorInvalid;
+    sensors_valid = false;
+  }
   // The inputs are processed every period (the slip filter runs on), controlling or not.
   const SensorSignals& signals = inputs_.update(raw_);
   SlipController* ctrl = active();

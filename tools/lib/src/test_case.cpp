@@ -276,10 +276,11 @@ AssertionResult evaluate_one(const Expectation& e, const TestCase& c, const Case
   }
   if (e.check == E::Check::kComplete) {
     const auto periods = static_cast<std::size_t>(std::llround(rec.duration_s / rec.period_s));
-    a.passed = rec.log.complete() && rec.log.plant.size() >= periods && rec.log.ecu.size() + 2 >= periods;
+    // The ECU's records may legitimately stop (a killed ecud): the plant's must cover the run.
+    a.passed = rec.log.complete() && rec.log.plant.size() >= periods;
     a.measured = std::to_string(rec.log.plant.size()) + " plant, " + std::to_string(rec.log.ecu.size()) +
                  " ECU records; " + rec.log.describe();
-    a.bound = ">= " + std::to_string(periods) + " periods, no gap, a run end";
+    a.bound = ">= " + std::to_string(periods) + " plant records, no gap, a run end";
     return a;
   }
   Series s = series_of(rec.log, e.signal);
