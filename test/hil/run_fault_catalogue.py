@@ -1,0 +1,78 @@
+#!/usr/bin/env python3
+"""The fault catalogue (test/hil/faults/) through `hil test`, as CI runs it.
+
+offline: every case passes (exit 0); a case that must fail fails (exit 1, a JUnit <failure> that
+names the assertion, its bound and the measured value). --lockstep-can PLANT_BUS ECU_BUS: the same
+cases in lockstep through the fault gateway; every assertion must get the verdict it got offline.
+The one tolerated difference is "the recording is complete" where the lockstep run's telemetry log
+lost messages in transport (lcm-logger at lockstep speed; reported, not hidden)."""
+import argparse, glob, os, subprocess, sys, xml.etree.ElementTree as ET
+
+def run(cmd):
+    print("+", " ".join(cmd), flush=True)
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    print(p.stdout, flush=True)
+    return p
+
+def verdicts(path):
+    out = {}
+    for suite in ET.parse(path).getroot().iter("testsuite"):
+        for tc in suite.iter("testcase"):
+            f = tc.find("failure")
+            out[(tc.get("classname").split(".")[1], tc.get("name"))] = (f is None, "" if f is None else f.get("message") + " " + (f.text or ""))
+    return out
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--hil", required=True)
+    ap.add_argument("--source", required=True)
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--lockstep-can", nargs=2, metavar=("PLANT_BUS", "ECU_BUS"))
+    a = ap.parse_args()
+    cases = sorted(glob.glob(os.path.join(a.source, "test/hil/faults/*.toml")))
+    assert len(cases) >= 20, cases
+    failures = []
+    off_xml = os.path.join(a.out, "offline.xml")
+    p = run([a.hil, "test", *cases, "--mode", "offline", "--out", os.path.join(a.out, "offline"), "--junit", off_xml])
+    if p.returncode != 0:
+        failures.append(f"offline catalogue: exit {p.returncode}")
+    off = verdicts(off_xml)
+    if not all(ok for ok, _ in off.values()) or not off:
+        failures.append("offline catalogue: a failed assertion")
+    # A case that must fail does, and says why.
+    mf_xml = os.path.join(a.out, "must_fail.xml")
+    p = run([a.hil, "test", os.path.join(a.source, "test/hil/must_fail.toml"), "--out", os.path.join(a.out, "must_fail"),
+             "--junit", mf_xml])
+    mf = verdicts(mf_xml)
+    stays = mf.get(("must_fail", "the ECU stays in Run through the fault"))
+    if p.returncode != 1:
+        failures.append(f"must_fail.toml: exit {p.returncode}, expected 1")
+    if stays is None or stays[0] or "measured" not in stays[1] or "bound" not in stays[1] or "samples violate it" not in stays[1]:
+        failures.append(f"must_fail.toml: no JUnit failure with the measured value and the bound: {stays}")
+    if "FAIL the ECU stays in Run" not in p.stdout.replace("  FAIL ", "FAIL ").replace("FAIL  ", "FAIL "):
+        failures.append("must_fail.toml: the terminal table does not show the failed assertion")
+    if a.lockstep_can:
+        ls_xml = os.path.join(a.out, "lockstep.xml")
+        run([a.hil, "test", *cases, "--mode", "lockstep", "--can", a.lockstep_can[0], "--ecu-can", a.lockstep_can[1],
+             "--out", os.path.join(a.out, "lockstep"), "--junit", ls_xml])
+        ls = verdicts(ls_xml)
+        same = 0
+        for key, (ok, _) in sorted(off.items()):
+            got = ls.get(key)
+            if got is None:
+                failures.append(f"lockstep: {key} missing")
+            elif got[0] == ok:
+                same += 1
+            elif key[1] == "the recording is complete" and ("lost before the recorder" in got[1] or "no run-end event" in got[1]):
+                print(f"NOTE lockstep {key[0]}: the telemetry log lost messages in transport: {got[1].splitlines()[0]}")
+                same += 1
+            else:
+                failures.append(f"lockstep verdict differs from offline: {key}: offline {ok}, lockstep {got[0]}: {got[1]}")
+        print(f"lockstep: {same} of {len(off)} assertions with the offline verdict")
+    for f in failures:
+        print("FAIL", f)
+    print("fault catalogue:", "OK" if not failures else f"{len(failures)} failures")
+    return 1 if failures else 0
+
+if __name__ == "__main__":
+    sys.exit(main())
