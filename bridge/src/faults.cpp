@@ -164,8 +164,9 @@ std::vector<FaultSpec> read_faults(TomlReader& root, double duration_s) {
             break;
           case FaultKind::kWrongDlc: {
             f.dlc = static_cast<std::uint8_t>(t.integer("dlc", 0, 8, "the DLC the frame is sent with"));
-            if (f.dlc == m.dlc)
+            if (f.dlc == m.dlc) {
               throw ConfigError(t.where("dlc") + " = " + std::to_string(f.dlc) + " is the frame's own DLC");
+            }
             break;
           }
           case FaultKind::kCycleTime: {
@@ -193,8 +194,9 @@ std::vector<FaultSpec> read_faults(TomlReader& root, double duration_s) {
               throw ConfigError(t.where("signal") + " = \"" + sig + "\" is not a data signal of " + m.name + ": " +
                                 list);
             }
-            if (!f.signal->little_endian)
+            if (!f.signal->little_endian) {
               throw ConfigError(t.where("signal") + ": big-endian signals are not supported");
+            }
             const std::int64_t full =
                 f.signal->length_bits >= 63 ? INT64_MAX : (std::int64_t{1} << f.signal->length_bits) - 1;
             if (f.kind == FaultKind::kFlipBits) {

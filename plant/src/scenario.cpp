@@ -99,8 +99,9 @@ Scenario load_scenario_at_depth(const std::filesystem::path& path, int depth) {
   bool have_base = false;
   if (root.has("base")) {
     const std::filesystem::path base = dir / root.any_string("base", "the scenario this one is based on");
-    if (depth >= 8)
+    if (depth >= 8) {
       throw ConfigError(root.where("base") + ": scenarios based on each other more than 8 deep (a cycle?)");
+    }
     s = load_scenario_at_depth(base, depth + 1);
     s.base = base;
     have_base = true;

@@ -195,8 +195,9 @@ std::vector<TomlReader> TomlReader::tables(const std::string& name) {
   const auto* n = static_cast<const toml::node*>(node(name));
   read_.push_back(name);
   const toml::array* a = n->as_array();
-  if (a == nullptr)
+  if (a == nullptr) {
     throw ConfigError(where(name) + ": expected an array of tables [[" + name + "]], got " + describe(*n));
+  }
   std::size_t i = 0;
   for (const toml::node& e : *a) {
     ++i;
@@ -213,8 +214,9 @@ std::vector<std::string> TomlReader::strings(const std::string& key, const std::
   const auto* n = static_cast<const toml::node*>(node(key));
   read_.push_back(key);
   const toml::array* a = n->as_array();
-  if (a == nullptr)
+  if (a == nullptr) {
     throw ConfigError(where(key) + ": expected an array of strings (" + description + "), got " + describe(*n));
+  }
   for (const toml::node& e : *a) {
     if (!e.is_string()) {
       throw ConfigError(where(key) + ": expected an array of strings (" + description + "), got an element " +

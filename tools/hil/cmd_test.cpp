@@ -3,7 +3,8 @@
 //   offline   plant and ECU in this process; the telemetry written to an LCM log, the bus (as the
 //             receivers got it, after the faults) to a candump -l log, both in the case's folder
 //   lockstep  `hil run --lockstep`: plantd and ecud as processes; with bus faults through the
-//   realtime  fault gateway between two buses (--can for the plant, --ecu-can for the ECU)
+//             fault gateway between two buses (--can for the plant, --ecu-can for the ECU)
+// (Real time is not offered yet: the two daemons' clocks start apart.)
 // then the assertions on the recorded telemetry. Prints a table (every assertion's measured value
 // beside its bound), writes --junit FILE, exits 0 only if every assertion of every case passed
 // (1 otherwise; 2 a broken case file; 3 no CAN bus for a HIL mode).
@@ -142,8 +143,8 @@ void add_test_command(CLI::App& app) {
   o->ecu = (runtime::default_config_dir() / "ecu.toml").string();
   auto* cmd = app.add_subcommand("test", "Run closed-loop test cases (faults + assertions); JUnit report");
   cmd->add_option("cases", o->cases, "test case files (docs/testing.md)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--mode", o->mode, "run every case in this mode only: offline | lockstep | realtime")
-      ->check(CLI::IsMember({"offline", "lockstep", "realtime"}));
+  cmd->add_option("--mode", o->mode, "run every case in this mode only: offline | lockstep")
+      ->check(CLI::IsMember({"offline", "lockstep"}));
   cmd->add_option("--junit", o->junit, "write a JUnit XML report here");
   cmd->add_option("--out", o->out, "folder for the runs' recordings (one per case and mode)")->capture_default_str();
   cmd->add_option("--can", o->can, std::string(bridge::kBusSpecHelp) + " (HIL modes; the plant's side)")

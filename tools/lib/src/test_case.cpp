@@ -419,8 +419,9 @@ TestCase load_test_case(const std::filesystem::path& path) {
   for (const char* k : {"description", "base", "duration_s", "soil_specific_resistance", "target_slip", "faults"}) {
     root.skip(k);
   }
-  if (!root.has("test"))
+  if (!root.has("test")) {
     throw ConfigError(root.where("test") + ": missing table (a test case has [test] and [[expect]])");
+  }
   TomlReader t = root.section("test");
   if (t.has("controller")) c.controller = t.string("controller", bridge::controller_names(), "the slip controller");
   if (t.has("profile")) c.profile = t.any_string("profile", "bench | ideal | a profile file");
@@ -436,7 +437,9 @@ TestCase load_test_case(const std::filesystem::path& path) {
       } else if (m == "lockstep") {
         c.modes.push_back(TestMode::kLockstep);
       } else if (m == "realtime") {
-        c.modes.push_back(TestMode::kRealtime);
+        // The daemons' clocks start at different times in real time: the ECU's records would
+        // need re-basing onto the plant's time before windows can compare them.
+        throw ConfigError(t.where("modes") + ": \"realtime\" is not supported by hil test yet (use lockstep)");
       } else {
         throw ConfigError(t.where("modes") + ": \"" + m + "\" is not one of: offline, lockstep, realtime");
       }

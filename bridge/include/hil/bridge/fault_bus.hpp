@@ -20,9 +20,9 @@
 namespace hil::bridge {
 
 struct TappedFrame {
-  std::int64_t t_ns;
-  Side to;
-  CanFrame frame;
+  std::int64_t t_ns = 0;
+  Side to = Side::kToEcu;
+  CanFrame frame{};
 };
 
 class FaultyBus final : private FaultSink {

@@ -184,10 +184,10 @@ class BusFaultInjector {
     double flood_load = 0.0;            // flood: share of the bus it takes
   };
   struct Delayed {
-    std::int64_t due_ns;
-    std::uint64_t seq;
-    Side to;
-    CanFrame frame;
+    std::int64_t due_ns = 0;
+    std::uint64_t seq = 0;
+    Side to = Side::kToEcu;
+    CanFrame frame{};
   };
 
   std::vector<State> faults_;
