@@ -27,7 +27,7 @@ target_link_libraries(hil_faults PUBLIC hil_can_codec hil_runtime PRIVATE hil_wa
 
 # Transports, and the operator's node (HostCommand) with the controller name table.
 add_library(hil_can_bus STATIC src/can_bus.cpp src/socket_can_bus.cpp src/udp_can_bus.cpp src/open_bus.cpp
-  src/in_memory_can_bus.cpp src/host_node.cpp src/controllers.cpp src/fault_bus.cpp)
+  src/in_memory_can_bus.cpp src/host_node.cpp src/controllers.cpp src/fault_bus.cpp src/candump.cpp)
 target_include_directories(hil_can_bus PUBLIC include)
 target_link_libraries(hil_can_bus PUBLIC hil_can_codec hil_faults hil_runtime PRIVATE msgpackc-cxx hil_warnings)
 

@@ -37,13 +37,10 @@ FaultyBus::FaultyBus(CanBus& plant_side, CanBus& ecu_side, CanBus& third, BusFau
       third_(third),
       injector_(injector),
       tap_(tap),
-      plant_ep_(new Endpoint(*this, plant_side, Side::kToEcu)),
-      ecu_ep_(new Endpoint(*this, ecu_side, Side::kToPlant)) {}
+      plant_ep_(std::make_unique<Endpoint>(*this, plant_side, Side::kToEcu)),
+      ecu_ep_(std::make_unique<Endpoint>(*this, ecu_side, Side::kToPlant)) {}
 
-FaultyBus::~FaultyBus() {
-  delete plant_ep_;
-  delete ecu_ep_;
-}
+FaultyBus::~FaultyBus() = default;
 
 CanBus& FaultyBus::plant_endpoint() noexcept { return *plant_ep_; }
 CanBus& FaultyBus::ecu_endpoint() noexcept { return *ecu_ep_; }

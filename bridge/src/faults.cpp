@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <optional>
+#include <span>
 
 #include "hil/bridge/bus_load.hpp"
 #include "hil/bridge/can_db.hpp"
@@ -15,6 +17,18 @@ namespace {
 
 using runtime::ConfigError;
 using runtime::TomlReader;
+
+// An identifier as written ("0x200", "512"); nullopt if it is not an 11-bit one.
+std::optional<std::uint32_t> parse_can_id(const std::string& text) {
+  char* end = nullptr;
+  const unsigned long v = std::strtoul(text.c_str(), &end, 0);
+  if (end == text.c_str() || *end != '\0' || v > kMaxStandardId) return std::nullopt;
+  return static_cast<std::uint32_t>(v);
+}
+
+std::uint64_t field_mask(const codec::SignalInfo& s) noexcept {
+  return s.length_bits >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << s.length_bits) - 1;
+}
 
 struct KindName {
   FaultKind kind;
@@ -70,10 +84,8 @@ const codec::MessageInfo& read_frame(TomlReader& t, const std::string& key) {
   for (const auto& m : db::kMessages) {
     if (name == m.name) return m;
   }
-  char* end = nullptr;
-  const unsigned long id = std::strtoul(name.c_str(), &end, 0);
-  if (end != name.c_str() && *end == '\0') {
-    if (const auto* m = db::find_message(static_cast<std::uint32_t>(id))) return *m;
+  if (const auto id = parse_can_id(name)) {
+    if (const auto* m = db::find_message(*id)) return *m;
   }
   std::string list;
   for (const auto& m : db::kMessages) list += std::string(list.empty() ? "" : ", ") + m.name;
@@ -127,12 +139,9 @@ std::vector<FaultSpec> read_faults(TomlReader& root, double duration_s) {
       case FaultLayer::kBus: {
         if (f.kind == FaultKind::kFlood) {  // a third sender: any identifier, in the DBC or not
           const std::string id = t.any_string("id", "the flooding sender's 11-bit identifier, e.g. \"0x000\"");
-          char* end = nullptr;
-          const unsigned long v = std::strtoul(id.c_str(), &end, 0);
-          if (end == id.c_str() || *end != '\0' || v > kMaxStandardId) {
-            throw ConfigError(t.where("id") + " = \"" + id + "\" is not an 11-bit identifier (0x000..0x7FF)");
-          }
-          f.frame_id = static_cast<std::uint32_t>(v);
+          const auto v = parse_can_id(id);
+          if (!v) throw ConfigError(t.where("id") + " = \"" + id + "\" is not an 11-bit identifier (0x000..0x7FF)");
+          f.frame_id = *v;
           f.rate_Hz = t.number("rate_Hz", "Hz", 1.0, 20000.0, "frames per second of the third sender");
           f.dlc = static_cast<std::uint8_t>(t.has("dlc") ? t.integer("dlc", 0, 8, "DLC of its frames") : 8);
           target = id;
@@ -282,18 +291,13 @@ std::vector<FaultSpec> faults_of(const std::vector<FaultSpec>& all, FaultLayer l
 }
 
 std::uint64_t get_raw_bits(const CanFrame& f, const codec::SignalInfo& s) noexcept {
-  std::uint64_t word = 0;
-  for (std::size_t i = 0; i < 8; ++i) word |= static_cast<std::uint64_t>(f.data[i]) << (8U * i);
-  const std::uint64_t mask = s.length_bits >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << s.length_bits) - 1;
-  return (word >> s.start_bit) & mask;
+  return (codec::load_le64(std::span<const std::uint8_t, 8>(f.data)) >> s.start_bit) & field_mask(s);
 }
 
 void set_raw_bits(CanFrame& f, const codec::SignalInfo& s, std::uint64_t raw) noexcept {
-  std::uint64_t word = 0;
-  for (std::size_t i = 0; i < 8; ++i) word |= static_cast<std::uint64_t>(f.data[i]) << (8U * i);
-  const std::uint64_t mask = s.length_bits >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << s.length_bits) - 1;
-  word = (word & ~(mask << s.start_bit)) | ((raw & mask) << s.start_bit);
-  for (std::size_t i = 0; i < 8; ++i) f.data[i] = static_cast<std::uint8_t>(word >> (8U * i));
+  const std::uint64_t mask = field_mask(s);
+  const std::uint64_t word = codec::load_le64(std::span<const std::uint8_t, 8>(f.data));
+  codec::store((word & ~(mask << s.start_bit)) | ((raw & mask) << s.start_bit), 0, std::span<std::uint8_t, 8>(f.data));
 }
 
 std::int64_t SyncClock::observe(const CanFrame& frame) noexcept {
@@ -302,6 +306,7 @@ std::int64_t SyncClock::observe(const CanFrame& frame) noexcept {
     if (decode_frame(frame, sync).status == codec::DecodeStatus::kOk) {
       const std::int64_t period = static_cast<std::int64_t>(sync.period_us) * 1000;
       const std::int64_t at = static_cast<std::int64_t>(sync.period_index) * period;
+      sync_ns_ = at;
       now_ns_ = at + period;  // the frames after it
       synced_ = true;
       return at;

@@ -226,6 +226,25 @@ int parse_int(const std::string& text, const std::string& what, long lo, long hi
   return static_cast<int>(v);
 }
 
+// A socket address of the bus's family: port and, for IPv4 / IPv6, the address given.
+socklen_t socket_address(bool v6, std::uint16_t port, in_addr addr4, const in6_addr& addr6, std::uint32_t scope_id,
+                         sockaddr_storage& out) noexcept {
+  out = {};
+  if (v6) {
+    auto* a = reinterpret_cast<sockaddr_in6*>(&out);
+    a->sin6_family = AF_INET6;
+    a->sin6_port = htons(port);
+    a->sin6_addr = addr6;
+    a->sin6_scope_id = scope_id;
+    return sizeof *a;
+  }
+  auto* a = reinterpret_cast<sockaddr_in*>(&out);
+  a->sin_family = AF_INET;
+  a->sin_port = htons(port);
+  a->sin_addr = addr4;
+  return sizeof *a;
+}
+
 }  // namespace
 
 // ---- specification --------------------------------------------------------------------------------
@@ -423,22 +442,9 @@ UdpMulticastBus::UdpMulticastBus(const UdpMulticastOptions& options) {
       set_option(rx_fd_, SOL_SOCKET, SO_RCVBUF, &options.receive_buffer_bytes, sizeof options.receive_buffer_bytes,
                  name_, "SO_RCVBUF");
     }
+    // Bound to the group itself (IPv4): datagrams to other groups on the same port do not arrive.
     sockaddr_storage bind_addr{};
-    socklen_t bind_len = 0;
-    if (v6) {
-      auto* a = reinterpret_cast<sockaddr_in6*>(&bind_addr);
-      a->sin6_family = AF_INET6;
-      a->sin6_port = htons(options.port);
-      a->sin6_addr = in6addr_any;
-      bind_len = sizeof *a;
-    } else {
-      // Bound to the group itself: datagrams to other groups on the same port do not arrive.
-      auto* a = reinterpret_cast<sockaddr_in*>(&bind_addr);
-      a->sin_family = AF_INET;
-      a->sin_port = htons(options.port);
-      a->sin_addr = group4;
-      bind_len = sizeof *a;
-    }
+    const socklen_t bind_len = socket_address(v6, options.port, group4, in6addr_any, 0, bind_addr);
     if (::bind(rx_fd_, reinterpret_cast<const sockaddr*>(&bind_addr), bind_len) != 0) {
       fail(name_, "bind() to port " + std::to_string(options.port) + " failed", errno);
     }
@@ -483,21 +489,7 @@ UdpMulticastBus::UdpMulticastBus(const UdpMulticastOptions& options) {
       }
     }
     sockaddr_storage dest{};
-    socklen_t dest_len = 0;
-    if (v6) {
-      auto* a = reinterpret_cast<sockaddr_in6*>(&dest);
-      a->sin6_family = AF_INET6;
-      a->sin6_port = htons(options.port);
-      a->sin6_addr = group6;
-      a->sin6_scope_id = ifindex;
-      dest_len = sizeof *a;
-    } else {
-      auto* a = reinterpret_cast<sockaddr_in*>(&dest);
-      a->sin_family = AF_INET;
-      a->sin_port = htons(options.port);
-      a->sin_addr = group4;
-      dest_len = sizeof *a;
-    }
+    const socklen_t dest_len = socket_address(v6, options.port, group4, group6, ifindex, dest);
     if (::connect(tx_fd_, reinterpret_cast<const sockaddr*>(&dest), dest_len) != 0) {
       const int err = errno;
       fail(name_, std::string("no route to the group; ") + kRouteHint, err);

@@ -124,8 +124,7 @@ Scenario load_scenario_at_depth(const std::filesystem::path& path, int depth) {
     }
   }
   // A test case's own tables (hil test reads them).
-  root.skip("test");
-  root.skip("expect");
+  for (const char* k : kTestCaseTables) root.skip(k);
   root.finish();
   return s;
 }

@@ -15,6 +15,7 @@
 
 #include "commands.hpp"
 #include "hil/bridge/bus_load.hpp"
+#include "hil/bridge/candump.hpp"
 #include "hil/bridge/frame_codec.hpp"
 #include "hil/bridge/open_bus.hpp"
 #include "hil/runtime/output.hpp"
@@ -102,9 +103,7 @@ void add_can_commands(CLI::App& app) {
         [&](auto... msgs) { return (encode_named<decltype(msgs)>(e->message, e->sets, e->counter, f) || ...); },
         bridge::db::AllMessages{});
     if (!found) throw runtime::ConfigError("no message \"" + e->message + "\" in the DBC");
-    std::printf("%03X#", static_cast<unsigned>(f.id));
-    for (unsigned i = 0; i < f.dlc; ++i) std::printf("%02X", static_cast<unsigned>(f.data[i]));
-    std::printf("\n");
+    std::printf("%s\n", bridge::frame_text(f).c_str());
     throw CommandResult{0};
   });
 
@@ -151,15 +150,7 @@ void add_can_commands(CLI::App& app) {
           ::clock_gettime(CLOCK_REALTIME, &t);
           ns = static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
         }
-        char data[17] = {0};
-        for (std::size_t i = 0; i < fr.dlc; ++i) {
-          std::snprintf(data + 2 * i, 3, "%02X", static_cast<unsigned>(fr.data[i]));
-        }
-        if (std::fprintf(f, "(%lld.%06lld) %s %03X#%s\n", static_cast<long long>(ns / 1'000'000'000),
-                         static_cast<long long>((ns % 1'000'000'000) / 1000), iface.c_str(),
-                         static_cast<unsigned>(fr.id), data) < 0) {
-          write_failed = true;
-        }
+        if (std::fputs(bridge::candump_log_line(ns, iface, fr).c_str(), f) < 0) write_failed = true;
         ++frames;
       }
       if (std::chrono::steady_clock::now() - last_flush > std::chrono::seconds(1)) {

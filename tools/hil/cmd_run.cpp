@@ -135,7 +135,7 @@ class ProcessFaults {
         bridge::RxTimestamp ts{};
         while (listener_->receive(f, ts) == bridge::BusStatus::kOk) (void)clock_.observe(f);
       }
-      now_s_ = static_cast<double>(clock_.now_ns()) * 1e-9 - 0.01;  // the last sync's own period
+      now_s_ = static_cast<double>(clock_.last_sync_ns()) * 1e-9;
     }
     std::vector<Action> out;
     while (next_ < pending_.size() && pending_[next_].at_s <= now_s_ + 1e-9) out.push_back(pending_[next_++]);

@@ -16,6 +16,7 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
+#include "hil/bridge/candump.hpp"
 #include "hil/bridge/open_bus.hpp"
 #include "hil/ecu/config.hpp"
 #include "hil/plant/config.hpp"
@@ -39,22 +40,11 @@ struct Options {
 
 void write_candump(const fs::path& path, const std::vector<bridge::TappedFrame>& tap) {
   runtime::OutputFile f(path);
-  std::string line;
   for (const auto& t : tap) {
-    char head[64];
     const char* iface = t.to == bridge::Side::kToEcu     ? "ecu_side"
                         : t.to == bridge::Side::kToPlant ? "plant_side"
                                                          : "both";
-    std::snprintf(head, sizeof head, "(%lld.%06lld) %s %03X#", static_cast<long long>(t.t_ns / 1'000'000'000),
-                  static_cast<long long>((t.t_ns % 1'000'000'000) / 1000), iface, t.frame.id);
-    line = head;
-    for (std::uint8_t i = 0; i < t.frame.dlc; ++i) {
-      char b[3];
-      std::snprintf(b, sizeof b, "%02X", t.frame.data[i]);
-      line += b;
-    }
-    line += '\n';
-    f.write(line);
+    f.write(bridge::candump_log_line(t.t_ns, iface, t.frame));
   }
   f.close();
 }

@@ -45,7 +45,7 @@ class EcuPeer final : public plant::InProcessPeer {
     for (const auto& f : down_) dead = dead || f.active(now_ns);
     if (dead) {
       if (ecu_) {
-        add_counters();
+        ended_periods_in_safe_ += ecu_->node.counters().periods_in_safe;
         ecu_.reset();
       }
       bridge::CanFrame fr{};
@@ -57,16 +57,11 @@ class EcuPeer final : public plant::InProcessPeer {
     if (!ecu_) ecu_ = std::make_unique<EcuInstance>(cfg_, tractor_, settings_, bus_, now_ns, pub_);
     (void)ecu_->task.run_pending();
   }
-  [[nodiscard]] std::uint64_t periods_in_safe() {
-    add_counters();
-    return periods_in_safe_;
+  [[nodiscard]] std::uint64_t periods_in_safe() const {
+    return ended_periods_in_safe_ + (ecu_ ? ecu_->node.counters().periods_in_safe : 0);
   }
 
  private:
-  void add_counters() {
-    if (ecu_) periods_in_safe_ += ecu_->node.counters().periods_in_safe - counted_;
-    counted_ = ecu_ ? ecu_->node.counters().periods_in_safe : 0;
-  }
   const ecu::EcuConfig& cfg_;
   plant::OperatingState tractor_;
   ecu::EcuNodeSettings settings_;
@@ -74,7 +69,7 @@ class EcuPeer final : public plant::InProcessPeer {
   bridge::TelemetryPublisher* pub_;
   std::vector<bridge::FaultSpec> down_;
   std::unique_ptr<EcuInstance> ecu_;
-  std::uint64_t periods_in_safe_ = 0, counted_ = 0;
+  std::uint64_t ended_periods_in_safe_ = 0;  // of the instances a kill ended
 };
 
 }  // namespace

@@ -416,9 +416,7 @@ TestCase load_test_case(const std::filesystem::path& path) {
   c.name = path.stem().string();
   c.scenario = plant::load_scenario(path);
   TomlReader root = TomlReader::open(path);
-  for (const char* k : {"description", "base", "duration_s", "soil_specific_resistance", "target_slip", "faults"}) {
-    root.skip(k);
-  }
+  for (const char* k : plant::kScenarioKeys) root.skip(k);
   if (!root.has("test")) {
     throw ConfigError(root.where("test") + ": missing table (a test case has [test] and [[expect]])");
   }

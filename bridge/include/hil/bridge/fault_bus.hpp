@@ -11,6 +11,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "hil/bridge/can_bus.hpp"
@@ -50,8 +51,7 @@ class FaultyBus final : private FaultSink {
   std::vector<TappedFrame>* tap_;
   SyncClock clock_;
   std::int64_t now_ns_ = 0;  // the time of the frame being sent
-  Endpoint* plant_ep_;
-  Endpoint* ecu_ep_;
+  std::unique_ptr<Endpoint> plant_ep_, ecu_ep_;
 };
 
 struct GatewaySettings {

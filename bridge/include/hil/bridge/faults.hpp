@@ -127,10 +127,12 @@ class SyncClock {
   // The time of `frame`, observing it.
   std::int64_t observe(const CanFrame& frame) noexcept;
   [[nodiscard]] std::int64_t now_ns() const noexcept { return now_ns_; }
+  // The time of the last sync (the period the plant has reached).
+  [[nodiscard]] std::int64_t last_sync_ns() const noexcept { return sync_ns_; }
   [[nodiscard]] bool synced() const noexcept { return synced_; }
 
  private:
-  std::int64_t now_ns_ = 0;
+  std::int64_t now_ns_ = 0, sync_ns_ = 0;
   bool synced_ = false;
 };
 

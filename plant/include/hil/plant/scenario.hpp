@@ -25,6 +25,12 @@ struct Scenario {
   std::filesystem::path base;  // the scenario it is based on, if any
 };
 
+// The top-level keys of a scenario file, and the tables of a test case that only hil test reads
+// (each reader skips the other's).
+inline constexpr const char* kScenarioKeys[] = {"description", "base",  "duration_s", "soil_specific_resistance",
+                                                "target_slip", "faults"};
+inline constexpr const char* kTestCaseTables[] = {"test", "expect"};
+
 [[nodiscard]] Scenario load_scenario(const std::filesystem::path& path);
 
 // The files a scenario reads besides itself (CSV tables), for copying a run's inputs.
