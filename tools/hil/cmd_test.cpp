@@ -18,6 +18,7 @@
 #include "commands.hpp"
 #include "hil/bridge/candump.hpp"
 #include "hil/bridge/open_bus.hpp"
+#include "hil/bridge/records.hpp"
 #include "hil/ecu/config.hpp"
 #include "hil/plant/config.hpp"
 #include "hil/runtime/output.hpp"
@@ -112,6 +113,11 @@ tools::CaseRecording record_hil(const tools::TestCase& c, tools::TestMode mode, 
     return rec;
   }
   rec.log = tools::read_telemetry_log((dir / "telemetry.lcm").string());
+  // lcm-logger can lose messages at lockstep speed; plantd's own series is lossless: the plant's
+  // assertions use it then (the log's loss still fails "complete", and is reported).
+  if (rec.log.missing_plant_samples != 0 && fs::exists(dir / "plant.csv")) {
+    rec.log.plant = bridge::read_plant_records(dir / "plant.csv");
+  }
   return rec;
 }
 
