@@ -10,7 +10,7 @@ BUILD_DIR="${BUILD_DIR:-$ROOT/build}"
 APT_PACKAGES=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libsundials-dev libtomlplusplus-dev libcli11-dev libfmt-dev nlohmann-json3-dev
-  libgtest-dev clang-tidy clang-format
+  libgtest-dev clang-tidy clang-format clang libclang-rt-14-dev libomp-14-dev
   liblcm-dev liblcm-bin libglib2.0-dev
   can-utils iproute2
   libbenchmark-dev libmsgpack-cxx-dev

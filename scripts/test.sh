@@ -3,9 +3,10 @@
 #   1. unit + integration tests (ctest labels unit, integration) on the host,
 #   2. the lint: clang-format and clang-tidy with no finding (scripts/lint.sh),
 #   3. the same unit tests in an AddressSanitizer + UBSan build,
-#   4. the hil tests on the UDP multicast bus, on this host's kernel, inside a private network
+#   4. the fuzzers (scripts/fuzz.sh): each libFuzzer target for HIL_FUZZ_SECONDS (60) from its corpus,
+#   5. the hil tests on the UDP multicast bus, on this host's kernel, inside a private network
 #      namespace (test/netns_run.sh; root), with real-time figures at the 1 ms tick,
-#   5. the hil tests (real SocketCAN on vcan0): on the host if it has vcan0, else inside the CAN
+#   6. the hil tests (real SocketCAN on vcan0): on the host if it has vcan0, else inside the CAN
 #      guest (../shared/tools/canvm), else reported as SKIPPED.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -26,6 +27,9 @@ cmake -S "$ROOT" -B "$ASAN_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DHIL_SANITIZE
 cmake --build "$ASAN_DIR" -j "$JOBS"
 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$ASAN_DIR" -L unit --output-on-failure -j "$JOBS"
+
+log "fuzzing (libFuzzer, ${HIL_FUZZ_SECONDS:-60} s per target)"
+"$ROOT/scripts/fuzz.sh"
 
 log "hil tests on the UDP bus (a private network namespace on this host)"
 ctest --test-dir "$BUILD_DIR" -L hil-udp -V

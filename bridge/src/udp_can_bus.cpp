@@ -41,6 +41,18 @@ struct FixedWriter {
   }
 };
 
+// A float64 (0xcb + 8 bytes big endian), as python-can writes a timestamp. Not packer::pack_double:
+// that writes a whole-numbered double as an integer, and its range test casts 2^64 to uint64_t
+// (undefined; found by test/fuzz/fuzz_udp_datagram).
+void pack_float64(FixedWriter& w, double d) {
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &d, sizeof bits);
+  std::array<char, 9> buf{};
+  buf[0] = static_cast<char>(0xcbU);
+  for (std::size_t i = 0; i < 8; ++i) buf[1 + i] = static_cast<char>((bits >> (56U - 8U * i)) & 0xFFU);
+  w.write(buf.data(), buf.size());
+}
+
 void pack_key(msgpack::packer<FixedWriter>& pk, std::string_view key) {
   pk.pack_str(static_cast<std::uint32_t>(key.size()));
   pk.pack_str_body(key.data(), static_cast<std::uint32_t>(key.size()));
@@ -310,7 +322,7 @@ void encode_udp_frame(const CanFrame& frame, double timestamp_s, const char* cha
   const std::uint8_t dlc = frame.dlc <= 8 ? frame.dlc : 8;
   pk.pack_map(11);
   pack_key(pk, "timestamp");
-  pk.pack_double(timestamp_s);
+  pack_float64(w, timestamp_s);
   pack_key(pk, "arbitration_id");
   pk.pack_uint32(frame.id);
   pack_key(pk, "is_extended_id");

@@ -149,8 +149,10 @@ void EcuNode::handle_param(const bridge::CanFrame& fr, std::int64_t now_ns) noex
       ack.param_value = enabled_ ? 1.0f : 0.0f;
       break;
     case EcuParam::kControllerSelect: {
-      const auto id = static_cast<db::ControllerId>(static_cast<std::uint8_t>(v));
-      if (write && (!(v >= 0.0f) || !db::is_known(id) || controllers_[static_cast<std::size_t>(id)] == nullptr)) {
+      // A controller number is a whole number (NaN, 1.5 or 3e14 are out of range, not truncated).
+      const bool whole = v >= 0.0f && v <= 255.0f && std::floor(v) == v;
+      const auto id = static_cast<db::ControllerId>(whole ? static_cast<std::uint8_t>(v) : std::uint8_t{0xFF});
+      if (write && (!whole || !db::is_known(id) || controllers_[static_cast<std::size_t>(id)] == nullptr)) {
         ack.param_status = db::ParamStatus::kOutOfRange;
       } else if (write && id != selected_) {
         selected_ = id;

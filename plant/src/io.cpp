@@ -43,7 +43,6 @@ bool PulseTimer::advance(double t_s, double frequency_Hz) noexcept {
 SensorSuite::SensorSuite(const Profile& profile, const PlantParams& params, std::uint64_t run_seed)
     : profile_(profile),
       rolling_radius_m_(params.engine.rolling_radius_m),
-      overall_ratio_(params.engine.overall_ratio),
       reference_torque_Nm_(reference_engine_torque_Nm(params.engine)),
       radar_rng_(derive_seed(run_seed, SeedStream::kRadar)),
       hitch_rng_(derive_seed(run_seed, SeedStream::kHitchPosition)),

@@ -25,11 +25,16 @@ std::vector<std::string> split(const std::string& line) {
   return out;
 }
 
+void bad_cell(const std::filesystem::path& path, int line, const std::string& column, const std::string& cell,
+              const char* what) {
+  throw ConfigError(path.string() + ":" + std::to_string(line) + ": " + column + " = \"" + cell + "\" is " + what);
+}
+
 double parse_number(const std::string& c, const std::filesystem::path& path, int line, const std::string& column) {
   double v = 0.0;
   const auto res = std::from_chars(c.data(), c.data() + c.size(), v);
   if (res.ec != std::errc() || res.ptr != c.data() + c.size() || !std::isfinite(v)) {
-    throw ConfigError(path.string() + ":" + std::to_string(line) + ": " + column + " = \"" + c + "\" is not a number");
+    bad_cell(path, line, column, c, "not a number");
   }
   return v;
 }

@@ -8,9 +8,12 @@
 #include <fstream>
 #include <regex>
 #include <set>
+#include <sstream>
 #include <string>
 
 #include <gtest/gtest.h>
+
+#include "hil/runtime/toml_reader.hpp"
 
 namespace hil::bridge {
 namespace {
@@ -66,6 +69,49 @@ TEST(Records, PlantRecordsReadBackBitForBit) {
     EXPECT_EQ(back[i].pressure_Pa, rows[i].pressure_Pa);
     EXPECT_EQ(back[i].valve_forced_neutral, rows[i].valve_forced_neutral);
   }
+  std::filesystem::remove(path);
+}
+
+// Found by test/fuzz/fuzz_csv: a cell that does not fit its member (1e36 in an int8 column, 2.5
+// ticks) was cast regardless (undefined behaviour); it is a ConfigError naming the
+// file, line and column.
+TEST(Records, PlantRecordCellsThatDoNotFitTheirMemberAreConfigErrors) {
+  std::vector<hil_lcm::plant_state_t> rows(1);
+  const auto path = std::filesystem::temp_directory_path() / ("hil_records_bad_" + std::to_string(::getpid()) + ".csv");
+  write_plant_records(path, rows);
+  std::ifstream in(path);
+  std::string header, row;
+  std::getline(in, header);
+  std::getline(in, row);
+  in.close();
+  const auto cells = [](const std::string& line) {
+    std::vector<std::string> out;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) out.push_back(c);
+    return out;
+  };
+  const auto names = cells(header);
+  const auto with = [&](const std::string& column, const std::string& value) {
+    auto v = cells(row);
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (names[i] == column) v[i] = value;
+    }
+    std::string line;
+    for (std::size_t i = 0; i < v.size(); ++i) line += (i ? "," : "") + v[i];
+    std::ofstream(path) << header << "\n" << line << "\n";
+  };
+  for (const auto& [column, value] : std::vector<std::pair<std::string, std::string>>{
+           {"valve_forced_neutral", "1e36"}, {"valve_forced_neutral", "128"}, {"tick", "2.5"}, {"tick", "1e19"}}) {
+    with(column, value);
+    try {
+      (void)read_plant_records(path);
+      ADD_FAILURE() << column << " = " << value << " was accepted";
+    } catch (const runtime::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(":2: " + column + " = \"" + value + "\""), std::string::npos) << e.what();
+    }
+  }
+  with("valve_forced_neutral", "-128");
+  EXPECT_EQ(read_plant_records(path).at(0).valve_forced_neutral, -128);
   std::filesystem::remove(path);
 }
 

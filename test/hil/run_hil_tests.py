@@ -55,7 +55,7 @@ results = []
 
 
 def check(name, ok, detail=""):
-    results.append((name, ok))
+    results.append((name, ok, detail))
     print(f"{'ok  ' if ok else 'FAIL'} {name}{': ' + detail if detail else ''}", flush=True)
     return ok
 
@@ -438,8 +438,11 @@ def main():
             t()
         except Exception as e:  # a crash of the harness is a failure, with its reason
             check(t.__name__, False, f"{type(e).__name__}: {e}")
-    failed = sum(1 for _, ok in results if not ok)
-    print(f"{len(results) - failed} passed, {failed} failed")
+    failed = [(n, d) for n, ok, d in results if not ok]
+    # Repeated at the end, where a CI log's tail shows it.
+    for n, d in failed:
+        print(f"FAILED: {n}{': ' + d if d else ''}")
+    print(f"{len(results) - len(failed)} passed, {len(failed)} failed")
     return 1 if failed else 0
 
 

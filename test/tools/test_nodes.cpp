@@ -1,5 +1,9 @@
 // The plant's and the ECU's CAN nodes on an in-memory bus: end-to-end checks, safe states and
 // their recovery, host commands, lockstep pairing.
+#include <cmath>
+#include <cstring>
+#include <limits>
+
 #include <gtest/gtest.h>
 
 #include "../plant/plant_fixture.hpp"
@@ -166,6 +170,36 @@ TEST(Nodes, ParamSetIsAnsweredWithParamAck) {
   ASSERT_TRUE(got);
   EXPECT_EQ(ack.param_status, db::ParamStatus::kOutOfRange);
   EXPECT_NEAR(ack.param_value, 0.2f, 1e-6f);
+}
+
+// Found by test/fuzz/fuzz_can_frames (its corpus keeps the input): a ControllerSelect value that is
+// not a whole controller number was cast to an integer (undefined for 3e14; 1.5 selected the PID).
+TEST(Nodes, ParamSetControllerSelectTakesOnlyAWholeControllerNumber) {
+  for (const float v : {2.6e14f, 1.5f, -1.0f, std::numeric_limits<float>::quiet_NaN(), 255.0f}) {
+    Bench b;
+    db::ParamSet req;
+    req.param_id = static_cast<std::uint8_t>(ecu::EcuParam::kControllerSelect);
+    req.param_operation = db::ParamOperation::kWrite;
+    bridge::CanFrame f{};
+    bridge::encode_frame(req, 0, f);
+    // The value's IEEE 754 bits as they come on the wire (bits 8..39; the encoder would replace a NaN).
+    std::uint32_t bits = 0;
+    std::memcpy(&bits, &v, sizeof bits);
+    for (int i = 0; i < 4; ++i) f.data[1 + i] = static_cast<std::uint8_t>(bits >> (8 * i));
+    ASSERT_TRUE(bridge::e2e::protect(f, 0));
+    ASSERT_EQ(b.tester.send(f), bridge::BusStatus::kOk);
+    b.ecu.receive(0);
+    bridge::RxTimestamp ts{};
+    db::ParamAck ack;
+    bool got = false;
+    while (b.tester.receive(f, ts) == bridge::BusStatus::kOk) {
+      if (f.id == db::ParamAck::kId) got = bridge::decode_frame(f, ack).status == bridge::codec::DecodeStatus::kOk;
+    }
+    // A NaN is outside the signal's range: the frame is rejected unanswered; the others get a refusal.
+    ASSERT_EQ(got, !std::isnan(v)) << v;
+    if (got) EXPECT_NE(ack.param_status, db::ParamStatus::kAccepted) << v;
+    EXPECT_EQ(b.ecu.controller_id(), db::ControllerId::kSmc) << v;
+  }
 }
 
 // The newest frame of `id` the tester saw (the bench's own traffic).

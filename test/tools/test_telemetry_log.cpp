@@ -5,8 +5,10 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <vector>
 
 #include <gtest/gtest.h>
+#include <lcm/lcm-cpp.hpp>
 
 #include "../plant/plant_fixture.hpp"
 #include "hil/ecu/design.hpp"
@@ -88,6 +90,35 @@ TEST(TelemetryLog, NotALogAtAll) {
   std::ofstream(junk) << "this is not an LCM log\n";
   EXPECT_THROW((void)tools::read_telemetry_log(junk.string()), runtime::ConfigError);
   EXPECT_THROW((void)tools::read_telemetry_log("/nonexistent.lcm"), runtime::ConfigError);
+}
+
+// Found by test/fuzz/fuzz_lcm_log: a run event whose text length field is 0 made lcm-gen's decoder
+// throw std::length_error out of the reader; it is an undecodable event.
+TEST(TelemetryLog, AStringLengthOfZeroIsAnUndecodableEvent) {
+  hil_lcm::run_event_t ev{};
+  ev.kind = hil_lcm::run_event_t::RUN_START;
+  ev.text = "x/smc";
+  std::vector<std::uint8_t> buf(static_cast<std::size_t>(ev.getEncodedSize()));
+  ASSERT_EQ(ev.encode(buf.data(), 0, static_cast<int>(buf.size())), static_cast<int>(buf.size()));
+  // The text is last: its int32 length (big endian) sits before its bytes (5 + the NUL).
+  const std::size_t len_at = buf.size() - 6 - 4;
+  ASSERT_EQ(buf[len_at + 3], 6);
+  buf[len_at + 3] = 0;
+  const auto path = tmp("hil_test_zero_length.lcm");
+  {
+    lcm::LogFile f(path.string(), "w");
+    lcm::LogEvent e{};
+    e.eventnum = 0;
+    e.timestamp = 0;
+    e.channel = bridge::kChannelEvents;
+    e.datalen = static_cast<std::int32_t>(buf.size());
+    e.data = buf.data();
+    ASSERT_EQ(f.writeEvent(&e), 0);
+  }
+  const auto log = tools::read_telemetry_log(path.string());
+  EXPECT_EQ(log.events_read, 1u);
+  EXPECT_EQ(log.undecodable, 1u);
+  EXPECT_FALSE(log.complete());
 }
 
 }  // namespace

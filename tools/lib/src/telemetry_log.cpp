@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <map>
 #include <sstream>
+#include <stdexcept>
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -44,11 +45,20 @@ TelemetryLog read_telemetry_log(const std::string& path) {
       if (pos >= 0) log.bytes_readable = static_cast<std::uintmax_t>(pos);
     }
     ++log.events_per_channel[ev->channel];
-    if (last_num >= 0 && ev->eventnum > last_num + 1) {
+    if (last_num >= 0 && ev->eventnum > last_num && ev->eventnum - last_num > 1) {
       log.missing_events += static_cast<std::uint64_t>(ev->eventnum - last_num - 1);
     }
     last_num = ev->eventnum;
-    const auto decode = [&](auto& msg) { return msg.decode(ev->data, 0, ev->datalen) == ev->datalen; };
+    // lcm-gen's decoder of a string member throws std::length_error for a length field of 0 or
+    // less (it assigns length - 1 bytes; found by test/fuzz/fuzz_lcm_log): undecodable, like any
+    // other corrupt payload.
+    const auto decode = [&](auto& msg) {
+      try {
+        return msg.decode(ev->data, 0, ev->datalen) == ev->datalen;
+      } catch (const std::length_error&) {
+        return false;
+      }
+    };
     if (ev->channel == bridge::kChannelPlant) {
       hil_lcm::plant_state_t m{};
       if (!decode(m)) {
@@ -85,9 +95,10 @@ TelemetryLog read_telemetry_log(const std::string& path) {
   // late wake-up, so the smallest step is not N); missing: what the time range should hold, less
   // what arrived.
   std::map<std::int64_t, std::uint64_t> steps;
+  // (Ticks of a corrupt log may be anything: differences that overflow are not steps.)
   for (std::size_t i = 1; i < log.plant.size(); ++i) {
-    const std::int64_t d = log.plant[i].tick - log.plant[i - 1].tick;
-    if (d > 0) ++steps[d];
+    std::int64_t d = 0;
+    if (!__builtin_sub_overflow(log.plant[i].tick, log.plant[i - 1].tick, &d) && d > 0) ++steps[d];
   }
   std::int64_t step = 0;
   std::uint64_t most = 0;
@@ -97,10 +108,10 @@ TelemetryLog read_telemetry_log(const std::string& path) {
       step = d;
     }
   }
-  if (step > 0) {
+  std::int64_t span = 0;
+  if (step > 0 && !__builtin_sub_overflow(log.plant.back().tick, log.plant.front().tick, &span) && span >= 0) {
     // Against the samples the time range should hold (a late sample does not count as a gap).
-    const std::int64_t span = log.plant.back().tick - log.plant.front().tick;
-    const auto expected = static_cast<std::uint64_t>((span + step / 2) / step) + 1;
+    const auto expected = static_cast<std::uint64_t>(span / step + (span % step + step / 2) / step) + 1;
     if (expected > log.plant.size()) log.missing_plant_samples = expected - log.plant.size();
   }
   if (log.events_read == 0 && log.file_size > 0) {

@@ -67,7 +67,7 @@ class SensorSuite {
 
  private:
   Profile profile_;
-  double rolling_radius_m_, overall_ratio_, reference_torque_Nm_;
+  double rolling_radius_m_, reference_torque_Nm_;
   std::mt19937_64 radar_rng_, hitch_rng_, draft_rng_, pressure_rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
   double radar_gain_ = 1.0, radar_next_update_s_ = 0.0, radar_frequency_Hz_ = 0.0;

@@ -5,8 +5,10 @@
 // cell. Configure-time / end-of-run code (allocates, throws).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <memory>
 #include <span>
 #include <string>
@@ -34,6 +36,23 @@ namespace csv_detail {
 std::vector<std::string> split(const std::string& line);
 // Parses a finite number; throws ConfigError "<file>:<line>: <column> = "<cell>" is not a number".
 double parse_number(const std::string& cell, const std::filesystem::path& path, int line, const std::string& column);
+// Throws ConfigError "<file>:<line>: <column> = "<cell>" is <what>".
+[[noreturn]] void bad_cell(const std::filesystem::path& path, int line, const std::string& column,
+                           const std::string& cell, const char* what);
+// `v` as a record member of type T: an integer member takes a whole number in its range, a float
+// member a number within float's range; anything else is a ConfigError (a cast would be undefined).
+template <class T>
+T narrow_cell(double v, const std::string& cell, const std::filesystem::path& path, int line, const char* column) {
+  if constexpr (std::is_integral_v<T>) {
+    const double lo = static_cast<double>(std::numeric_limits<T>::min());  // -2^(bits-1), exact
+    if (!(v >= lo && v < -lo && std::floor(v) == v)) bad_cell(path, line, column, cell, "not a whole number in range");
+  } else if constexpr (std::is_same_v<T, float>) {
+    if (!(std::fabs(v) <= static_cast<double>(std::numeric_limits<float>::max()))) {
+      bad_cell(path, line, column, cell, "outside the range of a float");
+    }
+  }
+  return static_cast<T>(v);
+}
 std::string header_line(std::span<const char* const> names);
 void append_cell(std::string& row, double v);
 void append_cell(std::string& row, std::int64_t v);
@@ -91,9 +110,14 @@ std::vector<Record> read_csv(const std::filesystem::path& path, CsvTable<Record>
   while (in.next(cells)) {
     Record r{};
     for (std::size_t i = 0; i < table.size(); ++i) {
-      const double v = csv_detail::parse_number(cells[in.index[i]], path, in.line, table[i].name);
-      std::visit([&](auto member) { r.*member = static_cast<std::remove_reference_t<decltype(r.*member)>>(v); },
-                 table[i].field);
+      const std::string& cell = cells[in.index[i]];
+      const double v = csv_detail::parse_number(cell, path, in.line, table[i].name);
+      std::visit(
+          [&](auto member) {
+            using T = std::remove_reference_t<decltype(r.*member)>;
+            r.*member = csv_detail::narrow_cell<T>(v, cell, path, in.line, table[i].name);
+          },
+          table[i].field);
     }
     out.push_back(r);
   }
