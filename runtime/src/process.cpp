@@ -8,6 +8,7 @@
 #include <csignal>
 #include <cstdlib>
 #include <cstring>
+#include <fstream>
 #include <sstream>
 #include <stdexcept>
 
@@ -77,6 +78,26 @@ int ChildProcess::wait() noexcept {
 
 void ChildProcess::signal(int signo) const noexcept {
   if (pid_ > 0 && !status_) kill(pid_, signo);
+}
+
+std::optional<ProcessMemory> process_memory(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  if (!in) return std::nullopt;
+  ProcessMemory m;
+  bool rss = false;
+  for (std::string line; std::getline(in, line);) {
+    const auto value = [&line] { return std::strtoll(line.c_str() + line.find(':') + 1, nullptr, 10); };
+    if (line.rfind("VmRSS:", 0) == 0) {
+      m.rss_kB = value();
+      rss = true;
+    } else if (line.rfind("VmHWM:", 0) == 0) {
+      m.hwm_kB = value();
+    } else if (line.rfind("VmLck:", 0) == 0) {
+      m.locked_kB = value();
+    }
+  }
+  if (!rss) return std::nullopt;  // a zombie has no VmRSS line
+  return m;
 }
 
 std::optional<std::filesystem::path> find_program(const std::string& program) {

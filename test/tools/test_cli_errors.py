@@ -69,6 +69,9 @@ def main():
           "--can", "nonexistent0"], 2, "control period 0.010500 s is not a whole number of plant ticks (0.001000 s)"),
         ("ecud bad controller", [ECUD, "--controller", "lqr", "--can", "nonexistent0"], 105, "lqr not in"),
         ("plantd without its CAN interface", [PLANTD, "--scenario", steady, "--can", "nonexistent0"], 1, "nonexistent0"),
+        ("soak with a bad duration", ["soak", "--duration", "10x"], 2, "--duration 10x: not a duration"),
+        ("soak without its bus", ["soak", "--duration", "5s", "--can", "nonexistent0", "--out",
+                                  os.path.join(work, "soak 'run'")], 3, "nonexistent0"),
         ("no subcommand", [], 106, "A subcommand is required"),
     ]
     failed = 0

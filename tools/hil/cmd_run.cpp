@@ -30,6 +30,7 @@
 #include "hil/plant/config.hpp"
 #include "hil/plant/scenario.hpp"
 #include "hil/runtime/json.hpp"
+#include "hil/runtime/output.hpp"
 #include "hil/runtime/process.hpp"
 #include "hil/runtime/stop.hpp"
 #include "hil/tools/metrics.hpp"
@@ -159,7 +160,7 @@ void add_run_command(CLI::App& app) {
     std::string plantd = HIL_PLANTD_PATH, ecud = HIL_ECUD_PATH, gatewayd = HIL_GATEWAYD_PATH;
     std::string lcm_url = bridge::kDefaultLcmUrl;
     bool lockstep = false, json = false, mlock = false, record = true;
-    double duration_s = 0.0, lockstep_timeout_s = 2.0;
+    double duration_s = 0.0, lockstep_timeout_s = 2.0, memory_every_s = 0.0;
     int priority = 0;
     BenchOptions bench;
   };
@@ -192,6 +193,9 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--gatewayd", o->gatewayd, "hil-gatewayd binary")->capture_default_str();
   cmd->add_option("--lcm-url", o->lcm_url, "LCM URL of the telemetry (recorded by lcm-logger)")->capture_default_str();
   cmd->add_flag("!--no-record", o->record, "do not start lcm-logger and candump");
+  cmd->add_option("--memory-every", o->memory_every_s,
+                  "sample the daemons' resident and locked memory this often into memory.csv [s] (0: never)")
+      ->check(CLI::Range(0.0, 3600.0));
   add_bench_options(cmd, o->bench);
   cmd->callback([o] {
     // Fail early, before anything starts: a bad input, a period mismatch, no interface.
@@ -396,10 +400,30 @@ void add_run_command(CLI::App& app) {
     ProcessFaults process_faults(scenario.faults, o->lockstep, o->can);
     int ecu_restarts = 0;
     bool plant_killed = false, ecu_killed = false;
+    // --memory-every: the daemons' memory over the run (hil soak reads it).
+    std::string memory_csv = "t_s,plantd_rss_kB,plantd_locked_kB,ecud_rss_kB,ecud_locked_kB,gateway_rss_kB\n";
+    const auto run_start = std::chrono::steady_clock::now();
+    auto next_sample = run_start;
+    const auto sample_memory = [&] {
+      if (o->memory_every_s <= 0.0 || std::chrono::steady_clock::now() < next_sample) return;
+      next_sample += std::chrono::microseconds(std::llround(o->memory_every_s * 1e6));
+      const auto p = runtime::process_memory(plant.pid());
+      const auto e = runtime::process_memory(ecu.pid());
+      const auto g = gw ? runtime::process_memory(gw->pid()) : std::nullopt;
+      if (!p || !e) return;
+      char row[160];
+      std::snprintf(row, sizeof row, "%.3f,%lld,%lld,%lld,%lld,%lld\n",
+                    std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start).count(),
+                    static_cast<long long>(p->rss_kB), static_cast<long long>(p->locked_kB),
+                    static_cast<long long>(e->rss_kB), static_cast<long long>(e->locked_kB),
+                    static_cast<long long>(g ? g->rss_kB : 0));
+      memory_csv += row;
+    };
     const int plant_rc = [&] {
       bool forwarded = false;
       while (true) {
         if (const auto st = plant.poll()) return *st;
+        sample_memory();
         if (runtime::stop_requested() && !forwarded) {
           plant.signal(SIGTERM);
           ecu.signal(SIGTERM);
@@ -424,6 +448,7 @@ void add_run_command(CLI::App& app) {
         }
       }
     }();
+    if (o->memory_every_s > 0.0) runtime::write_text_file(dir / "memory.csv", memory_csv);
     if (plant_killed) {  // the ECU's reaction to the lost plant, on its own clock
       std::this_thread::sleep_for(std::chrono::seconds(1));
     }

@@ -3,6 +3,7 @@
 // recorders, and by `hil report` for the plot script. Not for the real-time path.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -41,6 +42,15 @@ class ChildProcess {
   std::string name_;
   std::optional<int> status_;
 };
+
+// A process's memory as the kernel counts it (/proc/PID/status), in KiB.
+struct ProcessMemory {
+  std::int64_t rss_kB = 0;     // VmRSS: resident now
+  std::int64_t hwm_kB = 0;     // VmHWM: the resident peak
+  std::int64_t locked_kB = 0;  // VmLck: locked (mlockall)
+};
+// nullopt if the process does not exist (any more) or its status is unreadable.
+[[nodiscard]] std::optional<ProcessMemory> process_memory(pid_t pid);
 
 // The absolute path of `program` found in PATH (or `program` itself if it contains a '/' and is
 // executable); nullopt if there is none.
