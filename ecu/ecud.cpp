@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 
 #include <CLI/CLI.hpp>
@@ -22,7 +23,7 @@ namespace {
 
 struct Options : hil::runtime::DaemonOptions {
   std::string ecu, controller = "smc", ready_file;
-  double target = 0.2, max_run_s = 0.0;
+  double target = 0.2, max_run_s = 0.0, kill_at_s = -1.0;
   bool disabled = false;
 };
 
@@ -50,7 +51,14 @@ int run(const Options& o) {
   const std::int64_t max_run_ns = std::llround(o.max_run_s * 1e9);
   ecu::EcuRun r;
   if (o.lockstep) {
+    if (o.kill_at_s >= 0.0) task.kill_at(std::llround(o.kill_at_s * 1e9));
     r = task.run_lockstep(clock, max_run_ns);
+    if (r.reached_kill_time) {
+      // A process fault: killed at that period, like kill -9 (no summary, no goodbye).
+      std::fprintf(stderr, "ecud: the scheduled kill at %.3f s (bench time): SIGKILL\n", o.kill_at_s);
+      std::fflush(stderr);
+      std::raise(SIGKILL);
+    }
   } else {
     runtime::DeadlinePacer pacer(clock, settings.period_ns, overrun, clock.now_ns());
     r = task.run_deadline(pacer, max_run_ns);
@@ -116,6 +124,9 @@ int main(int argc, char** argv) {
                  "start with slip control disabled (valve neutral) until a HostCommand enables it");
     app.add_option("--max-run", o.max_run_s, "stop after this many seconds of wall time (0: until SIGTERM)");
     app.add_option("--ready-file", o.ready_file, "write this file once the bus is open (for orchestration)");
+    app.add_option("--kill-at", o.kill_at_s,
+                   "lockstep: die by SIGKILL at this bench time [s], before answering its period (a process fault "
+                   "at exactly its period; hil run passes it)");
     CLI11_PARSE(app, argc, argv);
     return run(o);
   });

@@ -42,7 +42,9 @@ elif [ -x "$CANVM" ] && [ "$(id -u)" = 0 ]; then
   log "hil tests inside the CAN guest ($CANVM)"
   # Emulated CPUs: the real-time HIL runs use a 5 ms plant tick there (test/hil/run_hil_tests.py).
   # -V: the HIL checks and the real-time timing summaries appear in the log.
-  (cd "$ROOT" && "$CANVM" env HIL_RT_TICK_S=0.005 HIL_IN_CAN_GUEST=1 ctest --test-dir "$BUILD_DIR" -L '^hil$' -V)
+  # vcan0 and vcan1: the fault gateway joins them (the fault catalogue in lockstep, live faults).
+  (cd "$ROOT" && CANVM_IFACES="vcan0 vcan1" "$CANVM" env HIL_RT_TICK_S=0.005 HIL_IN_CAN_GUEST=1 \
+    ctest --test-dir "$BUILD_DIR" -L '^hil$' -V)
 else
   log "hil tests SKIPPED: no vcan0 here and no CAN guest runner (as root) at $CANVM"
   log "  to run them: sudo modprobe vcan; sudo ip link add dev vcan0 type vcan; sudo ip link set up vcan0"

@@ -106,7 +106,9 @@ GatewayRun run_gateway(CanBus& plant_bus, CanBus& ecu_bus, BusFaultInjector& inj
     if (settings.lockstep) return f != nullptr ? sync.observe(*f) : sync.now_ns();
     return first_frame_wall < 0 ? 0 : wall.now_ns() - first_frame_wall;
   };
-  std::array<pollfd, 2> fds{{{plant_bus.poll_fd(), POLLIN, 0}, {ecu_bus.poll_fd(), POLLIN, 0}}};
+  std::array<pollfd, 3> fds{{{plant_bus.poll_fd(), POLLIN, 0},
+                             {ecu_bus.poll_fd(), POLLIN, 0},
+                             {settings.control != nullptr ? settings.control->fd() : -1, POLLIN, 0}}};
   const bool pollable = fds[0].fd >= 0 && fds[1].fd >= 0;
   while (!runtime::stop_requested()) {
     const std::int64_t now_wall = wall.now_ns();
@@ -119,8 +121,9 @@ GatewayRun run_gateway(CanBus& plant_bus, CanBus& ecu_bus, BusFaultInjector& inj
       if (due != kForever) timeout_ns = std::clamp<std::int64_t>(due - bench_time(nullptr), 0, timeout_ns);
     }
     if (pollable) {
-      fds[0].revents = fds[1].revents = 0;
+      fds[0].revents = fds[1].revents = fds[2].revents = 0;
       (void)::poll(fds.data(), fds.size(), static_cast<int>((timeout_ns + 999'999) / 1'000'000));
+      if ((fds[2].revents & POLLIN) != 0) settings.control->on_readable(injector, bench_time(nullptr));
     } else if (!plant_bus.wait(std::chrono::nanoseconds(timeout_ns / 2))) {
       (void)ecu_bus.wait(std::chrono::nanoseconds(timeout_ns / 2));
     }

@@ -320,13 +320,18 @@ BusFaultInjector::BusFaultInjector(const std::vector<FaultSpec>& faults, std::ui
   for (const auto& f : faults) {
     ++i;
     if (f.layer() != FaultLayer::kBus) continue;
-    State s{f, std::mt19937_64(seed * 0x9E3779B97F4A7C15ULL + i * 0xD1B54A32D192ED03ULL + 0x5FA17ULL)};
-    if (f.kind == FaultKind::kFlood) {
-      s.flood_load = f.rate_Hz * worst_case_frame_bits(f.dlc) / static_cast<double>(db::kBusBitrate_bps);
-    }
-    faults_.push_back(s);
+    add(f, seed * 0x9E3779B97F4A7C15ULL + i * 0xD1B54A32D192ED03ULL + 0x5FA17ULL);
   }
   queue_.reserve(kQueueCapacity);
+}
+
+void BusFaultInjector::add(const FaultSpec& f, std::uint64_t seed) {
+  if (f.layer() != FaultLayer::kBus) return;
+  State s{f, std::mt19937_64(seed)};
+  if (f.kind == FaultKind::kFlood) {
+    s.flood_load = f.rate_Hz * worst_case_frame_bits(f.dlc) / static_cast<double>(db::kBusBitrate_bps);
+  }
+  faults_.push_back(s);
 }
 
 std::int64_t BusFaultInjector::next_due_ns() const noexcept {

@@ -44,6 +44,10 @@ int EcuTask::run_pending() noexcept {
       continue;  // not our clock: no period runs on it
     }
     const auto index = static_cast<std::int64_t>(sync.period_index);
+    if (index * period_ns_ >= kill_at_ns_) {
+      killed_ = true;  // this period is never answered
+      return periods;
+    }
     period(index * period_ns_, sync.alive_counter);
     next_index_ = index + 1;
     ++periods;
@@ -53,11 +57,11 @@ int EcuTask::run_pending() noexcept {
 
 EcuRun EcuTask::run_lockstep(runtime::Clock& wall, std::int64_t max_run_ns) noexcept {
   const std::int64_t end = max_run_ns > 0 ? wall.now_ns() + max_run_ns : INT64_MAX;
-  while (!runtime::stop_requested() && counters_.sync_period_mismatch == 0 && wall.now_ns() < end) {
+  while (!runtime::stop_requested() && counters_.sync_period_mismatch == 0 && wall.now_ns() < end && !killed_) {
     // No frames: in lockstep time stands still with the plant (nothing to answer).
     if (bus_.wait(kLockstepIdleWait)) (void)run_pending();
   }
-  return {counters_, false, {}};
+  return {counters_, false, killed_, {}};
 }
 
 EcuRun EcuTask::run_deadline(runtime::DeadlinePacer& pacer, std::int64_t max_run_ns) noexcept {

@@ -90,6 +90,20 @@ TomlReader TomlReader::open(const std::filesystem::path& path, std::vector<Param
   }
 }
 
+TomlReader TomlReader::parse(std::string_view text, const std::string& name) {
+  auto p = std::make_shared<const std::filesystem::path>(name);
+  try {
+    auto root = std::make_shared<const toml::table>(toml::parse(text, name));
+    const toml::table* t = root.get();
+    return TomlReader(std::move(root), t, std::move(p), "", nullptr);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream s;
+    s << name << ":" << e.source().begin.line << ":" << e.source().begin.column
+      << ": TOML syntax error: " << e.description();
+    throw ConfigError(s.str());
+  }
+}
+
 std::string TomlReader::where(const std::string& key) const {
   return path_->string() + ": " + (prefix_.empty() ? "" : "[" + prefix_ + "] ") + key;
 }

@@ -15,7 +15,8 @@ set_tests_properties(hil_closed_loop_on_udp PROPERTIES LABELS hil-udp SKIP_RETUR
 
 # The fault catalogue (test/hil/faults/) through `hil test`: offline here (every case passes, a
 # case that must fail fails with its JUnit failure); in lockstep through the fault gateway on the
-# UDP bus in a private namespace, and on vcan0 + vcan1 in the CAN guest (the same verdicts).
+# UDP bus in a private namespace, and on vcan0 + vcan1 in the CAN guest (the same verdicts); in real
+# time (the cases that list it) on the UDP bus on this host's kernel.
 add_test(NAME hil_fault_catalogue_offline
   COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_fault_catalogue.py --hil $<TARGET_FILE:hil>
           --source ${HIL_SOURCE_DIR} --out ${CMAKE_BINARY_DIR}/hil-tests/faults-offline)
@@ -23,7 +24,7 @@ set_tests_properties(hil_fault_catalogue_offline PROPERTIES LABELS integration T
 add_test(NAME hil_fault_catalogue_lockstep_udp
   COMMAND ${HIL_SOURCE_DIR}/test/netns_run.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/run_fault_catalogue.py
           --hil $<TARGET_FILE:hil> --source ${HIL_SOURCE_DIR} --out ${CMAKE_BINARY_DIR}/hil-tests/faults-udp
-          --lockstep-can udp udp://239.74.163.3:43113)
+          --lockstep-can udp udp://239.74.163.3:43113 --realtime-can udp udp://239.74.163.3:43113)
 set_tests_properties(hil_fault_catalogue_lockstep_udp PROPERTIES LABELS hil-udp SKIP_RETURN_CODE 77 TIMEOUT 1800)
 add_test(NAME hil_fault_catalogue_lockstep_vcan
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fault_catalogue_vcan.sh ${Python3_EXECUTABLE}

@@ -5,7 +5,10 @@ offline: every case passes (exit 0); a case that must fail fails (exit 1, a JUni
 names the assertion, its bound and the measured value). --lockstep-can PLANT_BUS ECU_BUS: the same
 cases in lockstep through the fault gateway; every assertion must get the verdict it got offline.
 The one tolerated difference is "the recording is complete" where the lockstep run's telemetry log
-lost messages in transport (lcm-logger at lockstep speed; reported, not hidden)."""
+lost messages in transport (lcm-logger at lockstep speed; reported, not hidden).
+--realtime-can PLANT_BUS ECU_BUS: the cases whose modes include realtime, in real time (the ECU's
+records re-based onto the plant's clock): the offline verdict where the case runs offline too,
+every assertion passing where it runs only in real time (kill_plantd)."""
 import argparse, glob, os, subprocess, sys, xml.etree.ElementTree as ET
 
 def run(cmd):
@@ -28,6 +31,7 @@ def main():
     ap.add_argument("--source", required=True)
     ap.add_argument("--out", required=True)
     ap.add_argument("--lockstep-can", nargs=2, metavar=("PLANT_BUS", "ECU_BUS"))
+    ap.add_argument("--realtime-can", nargs=2, metavar=("PLANT_BUS", "ECU_BUS"))
     a = ap.parse_args()
     cases = sorted(glob.glob(os.path.join(a.source, "test/hil/faults/*.toml")))
     assert len(cases) >= 20, cases
@@ -51,24 +55,40 @@ def main():
         failures.append(f"must_fail.toml: no JUnit failure with the measured value and the bound: {stays}")
     if "FAIL the ECU stays in Run" not in p.stdout.replace("  FAIL ", "FAIL ").replace("FAIL  ", "FAIL "):
         failures.append("must_fail.toml: the terminal table does not show the failed assertion")
+    def compare(mode, got_verdicts, expected):
+        same = 0
+        for key, (ok, _) in sorted(expected.items()):
+            got = got_verdicts.get(key)
+            if got is None:
+                failures.append(f"{mode}: {key} missing")
+            elif got[0] == ok:
+                same += 1
+            elif key[1] == "the recording is complete" and ("lost before the recorder" in got[1] or "no run-end event" in got[1]):
+                print(f"NOTE {mode} {key[0]}: the telemetry log lost messages in transport: {got[1].splitlines()[0]}")
+                same += 1
+            else:
+                failures.append(f"{mode} verdict differs from offline: {key}: offline {ok}, {mode} {got[0]}: {got[1]}")
+        print(f"{mode}: {same} of {len(expected)} assertions with the offline verdict")
+
     if a.lockstep_can:
         ls_xml = os.path.join(a.out, "lockstep.xml")
         run([a.hil, "test", *cases, "--mode", "lockstep", "--can", a.lockstep_can[0], "--ecu-can", a.lockstep_can[1],
              "--out", os.path.join(a.out, "lockstep"), "--junit", ls_xml])
-        ls = verdicts(ls_xml)
-        same = 0
-        for key, (ok, _) in sorted(off.items()):
-            got = ls.get(key)
-            if got is None:
-                failures.append(f"lockstep: {key} missing")
-            elif got[0] == ok:
-                same += 1
-            elif key[1] == "the recording is complete" and ("lost before the recorder" in got[1] or "no run-end event" in got[1]):
-                print(f"NOTE lockstep {key[0]}: the telemetry log lost messages in transport: {got[1].splitlines()[0]}")
-                same += 1
-            else:
-                failures.append(f"lockstep verdict differs from offline: {key}: offline {ok}, lockstep {got[0]}: {got[1]}")
-        print(f"lockstep: {same} of {len(off)} assertions with the offline verdict")
+        compare("lockstep", verdicts(ls_xml), off)
+    if a.realtime_can:
+        rt_xml = os.path.join(a.out, "realtime.xml")
+        p = run([a.hil, "test", *cases, "--mode", "realtime", "--can", a.realtime_can[0], "--ecu-can", a.realtime_can[1],
+                 "--out", os.path.join(a.out, "realtime"), "--junit", rt_xml])
+        rt = verdicts(rt_xml)
+        if not rt:
+            failures.append(f"realtime: no case ran (exit {p.returncode})")
+        ran = {case for case, _ in rt}
+        compare("realtime", rt, {k: v for k, v in off.items() if k[0] in ran})
+        for key, (ok, msg) in sorted(rt.items()):
+            if not any(k[0] == key[0] for k in off) and not ok:
+                failures.append(f"realtime-only case {key}: failed: {msg}")
+        if "kill_plantd" not in ran:
+            failures.append("realtime: kill_plantd did not run")
     for f in failures:
         print("FAIL", f)
     print("fault catalogue:", "OK" if not failures else f"{len(failures)} failures")

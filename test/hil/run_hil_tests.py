@@ -219,18 +219,23 @@ sys.exit(0 if bad == 0 and all(v >= 0.95 * len(rows) for v in seen.values()) els
           (p.stdout + p.stderr).strip().splitlines()[-1] if (p.stdout + p.stderr).strip() else "")
 
 
+def realtime_config():
+    """hil run's options for a real-time run here: the configured 1 ms tick, or in the emulated
+    guest a plant.toml with HIL_RT_TICK_S."""
+    if RT_TICK_S <= 0:
+        return []
+    text = open(os.path.join(SRC, "config", "plant.toml")).read()
+    assert "tick_s = 1e-3" in text
+    cfg = os.path.join(OUT, f"plant_tick_{RT_TICK_S * 1e3:g}ms.toml")
+    with open(cfg, "w") as f:
+        f.write(text.replace("tick_s = 1e-3", f"tick_s = {RT_TICK_S!r}"))
+    return ["--config", cfg]
+
+
 def test_realtime_ranking():
     mads, ok_all = {}, True
-    extra = []
-    tick = 0.001
-    if RT_TICK_S > 0:
-        tick = RT_TICK_S
-        text = open(os.path.join(SRC, "config", "plant.toml")).read()
-        assert "tick_s = 1e-3" in text
-        cfg = os.path.join(OUT, f"plant_tick_{tick * 1e3:g}ms.toml")
-        with open(cfg, "w") as f:
-            f.write(text.replace("tick_s = 1e-3", f"tick_s = {tick!r}"))
-        extra = ["--config", cfg]
+    extra = realtime_config()
+    tick = RT_TICK_S if RT_TICK_S > 0 else 0.001
     ticks = int(round(30 / tick))
     policy = f"tolerate:{int(RT_POLICY_FRACTION * ticks)}"
     print(f"     real time: plant tick {tick * 1e3:g} ms, overrun policy {policy}")
@@ -364,6 +369,50 @@ def test_dead_ecu():
           f"{s['neutral_ticks']} neutral ticks of 6000")
 
 
+def test_live_fault():
+    """hil fault during a run: the gateway takes a bus fault now, the ECU reacts to it; a bad fault
+    is refused with its reason (exit 2); after the run there is no gateway (exit 3)."""
+    ecu_bus = "udp://239.74.163.3:43113" if IS_UDP else "vcan1"
+    if not IS_UDP and not os.path.exists("/sys/class/net/vcan1"):
+        print("SKIPPED live fault: no vcan1 (the gateway joins vcan0 and vcan1)")
+        return
+    out = os.path.join(OUT, "live fault")
+    shutil.rmtree(out, ignore_errors=True)
+    # Real time (a live fault is one a person types during the run), on the guest's coarser tick.
+    run_p = subprocess.Popen([HIL, "run", "--can", IFACE, "--ecu-can", ecu_bus, "--scenario",
+                              os.path.join(SCEN, "steady.toml"), "--duration", "8", "--out", out, "--json"]
+                             + realtime_config(),
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    control = os.path.join(out, "gateway.control")
+    for _ in range(600):
+        if os.path.exists(control) and os.path.exists(os.path.join(out, "gateway.ready")):
+            break
+        time.sleep(0.05)
+    time.sleep(2.0)  # the loop running, the ECU in Run
+    bad = run([HIL, "fault", out, "kind=teleport", "frame=SpeedSensors"], timeout=30)
+    io = run([HIL, "fault", out, "kind=stuck", "sensor=ground_speed"], timeout=30)
+    good = run([HIL, "fault", out, "kind=stop", "frame=SpeedSensors", "duration_s=0.5"], timeout=30)
+    stdout, stderr = run_p.communicate(timeout=600)
+    check("hil fault during a run: the gateway takes a bus fault now (exit 0)",
+          good.returncode == 0 and good.stdout.startswith("ok: live 1: "), (good.stdout + good.stderr).strip())
+    check("... a fault with a bad kind is refused with its reason (exit 2)",
+          bad.returncode == 2 and "kind" in bad.stdout, (bad.stdout + bad.stderr).strip())
+    check("... an I/O fault is refused: the gateway applies bus faults (exit 2)",
+          io.returncode == 2 and "bus faults only" in io.stdout, (io.stdout + io.stderr).strip())
+    ecu = json.load(open(os.path.join(out, "ecud_summary.json")))
+    gw = json.load(open(os.path.join(out, "gateway_summary.json")))
+    # 0.5 s of SpeedSensors at 10 ms: 50 frames the gateway stopped (the guest's late wake-ups may
+    # skip a few periods).
+    check("... the gateway stopped the frames for the fault's 0.5 s and the ECU came back to Run",
+          run_p.returncode == 0 and gw["live_faults"] == 1 and 40 <= gw["injector"]["dropped"] <= 51
+          and ecu["safe_entries"] >= 1 and ecu["final_state"] == 1,
+          f"hil run exit {run_p.returncode}, live faults {gw['live_faults']}, dropped {gw['injector']['dropped']}, "
+          f"ECU safe entries {ecu['safe_entries']}, final state {ecu['final_state']}")
+    after = run([HIL, "fault", out, "kind=stop", "frame=SpeedSensors"], timeout=30)
+    check("... after the run there is no gateway to take one (exit 3)", after.returncode == 3,
+          (after.stdout + after.stderr).strip()[:200])
+
+
 def test_lockstep_period_mismatch():
     """A lockstep ecud refuses a plant that runs another control period: exit 2, both named."""
     out = os.path.join(OUT, "period-mismatch")
@@ -433,7 +482,7 @@ def main():
         # emulated CPUs are busy with both daemons in a lockstep run).
         subprocess.run(["sysctl", "-q", "-w", "net.core.rmem_max=16777216"], check=False)
     for t in (test_lockstep_equals_offline, test_recorder_dies, test_lockstep_period_mismatch,
-              test_cansend_changes_target, test_dead_ecu, test_realtime_ranking):
+              test_cansend_changes_target, test_dead_ecu, test_live_fault, test_realtime_ranking):
         try:
             t()
         except Exception as e:  # a crash of the harness is a failure, with its reason

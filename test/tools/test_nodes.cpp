@@ -197,7 +197,9 @@ TEST(Nodes, ParamSetControllerSelectTakesOnlyAWholeControllerNumber) {
     }
     // A NaN is outside the signal's range: the frame is rejected unanswered; the others get a refusal.
     ASSERT_EQ(got, !std::isnan(v)) << v;
-    if (got) EXPECT_NE(ack.param_status, db::ParamStatus::kAccepted) << v;
+    if (got) {
+      EXPECT_NE(ack.param_status, db::ParamStatus::kAccepted) << v;
+    }
     EXPECT_EQ(b.ecu.controller_id(), db::ControllerId::kSmc) << v;
   }
 }

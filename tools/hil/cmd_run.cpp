@@ -7,6 +7,8 @@
 //
 // Exit codes: 0 ok; 1 a daemon failed; 2 configuration error; 3 no such CAN interface; 5 a recorder
 // failed to start or died during the run (the run's data may be incomplete); 130 interrupted.
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <csignal>
@@ -101,9 +103,9 @@ void copy_inputs(const plant::Scenario& scenario, const fs::path& plant_cfg, con
 // This program, to start `hil can-log` from.
 fs::path self_exe() { return fs::read_symlink("/proc/self/exe"); }
 
-// The scenario's process faults on the bench's clock: in lockstep the simulated time of the
-// plant's LockstepSync frames (a listener on its bus), in real time the wall clock since the
-// plant started.
+// The scenario's process faults on the bench's clock, from a listener on the plant's bus: in
+// lockstep the simulated time of the plant's LockstepSync frames, in real time the wall clock
+// since the plant's first frame (its time 0; as the fault gateway counts it).
 class ProcessFaults {
  public:
   struct Action {
@@ -122,21 +124,27 @@ class ProcessFaults {
     }
     std::stable_sort(pending_.begin(), pending_.end(),
                      [](const Action& a, const Action& b) { return a.at_s < b.at_s; });
-    if (!pending_.empty() && lockstep) listener_ = bridge::open_can_bus(bus, 4 << 20);
-    start_ = std::chrono::steady_clock::now();
+    if (!pending_.empty()) listener_ = bridge::open_can_bus(bus, 4 << 20);
+    lockstep_ = lockstep;
   }
   // Waits up to `poll` and returns the actions now due, in order.
   std::vector<Action> due(std::chrono::milliseconds poll) {
     if (!listener_) {
       std::this_thread::sleep_for(poll);
-      now_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    } else {
-      if (listener_->wait(poll)) {
-        bridge::CanFrame f{};
-        bridge::RxTimestamp ts{};
-        while (listener_->receive(f, ts) == bridge::BusStatus::kOk) (void)clock_.observe(f);
+      return {};
+    }
+    if (listener_->wait(poll)) {
+      bridge::CanFrame f{};
+      bridge::RxTimestamp ts{};
+      while (listener_->receive(f, ts) == bridge::BusStatus::kOk) {
+        (void)clock_.observe(f);
+        if (!first_frame_) first_frame_ = std::chrono::steady_clock::now();
       }
+    }
+    if (lockstep_) {
       now_s_ = static_cast<double>(clock_.last_sync_ns()) * 1e-9;
+    } else if (first_frame_) {
+      now_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - *first_frame_).count();
     }
     std::vector<Action> out;
     while (next_ < pending_.size() && pending_[next_].at_s <= now_s_ + 1e-9) out.push_back(pending_[next_++]);
@@ -148,8 +156,9 @@ class ProcessFaults {
   std::size_t next_ = 0;
   std::unique_ptr<bridge::CanBus> listener_;
   bridge::SyncClock clock_;
-  std::chrono::steady_clock::time_point start_;
-  double now_s_ = 0.0;
+  bool lockstep_ = false;
+  std::optional<std::chrono::steady_clock::time_point> first_frame_;
+  double now_s_ = -1.0;  // before the plant's first frame
 };
 
 }  // namespace
@@ -300,6 +309,11 @@ void add_run_command(CLI::App& app) {
                  "--ready-file",
                  (dir / "gateway.ready").string()};
       if (o->lockstep) gateway.push_back("--lockstep");
+      // Live faults (hil fault RUN_FOLDER ...): a socket path short enough for any run folder,
+      // named in the run folder.
+      const std::string control = "/tmp/hil-gateway-" + std::to_string(::getpid()) + ".sock";
+      gateway.insert(gateway.end(), {"--control-socket", control});
+      runtime::write_text_file(dir / "gateway.control", control + "\n");
     }
     for (auto* v : {&ecud, &plantd}) {
       v->insert(v->end(), {"--lcm-url", o->lcm_url});
@@ -395,9 +409,20 @@ void add_run_command(CLI::App& app) {
     std::optional<ChildProcess> gw;
     if (!gateway.empty()) gw = start_ready(gateway, "gateway", dir / "gateway.log");
     // The plant starts once the ECU listens (else the first sensor frames go unanswered).
-    ChildProcess ecu = start_ready(ecud, "ecud", dir / "ecud.log");
+    // Lockstep: ecud itself dies at the scheduled period (the orchestrator's kill -9 would land a
+    // period or two late, as fast as lockstep runs); the kill -9 follows all the same.
+    std::vector<std::string> ecud_first = ecud;
+    if (o->lockstep) {
+      for (const auto& f : scenario.faults) {
+        if (f.layer() == bridge::FaultLayer::kProcess && f.process == bridge::ProcessTarget::kEcud) {
+          ecud_first.insert(ecud_first.end(), {"--kill-at", std::to_string(static_cast<double>(f.start_ns) * 1e-9)});
+          break;
+        }
+      }
+    }
+    ChildProcess ecu = start_ready(ecud_first, "ecud", dir / "ecud.log");
+    ProcessFaults process_faults(scenario.faults, o->lockstep, o->can);  // listens before the plant's first frame
     ChildProcess plant = ChildProcess::spawn(plantd, {{}, {}, dir / "plantd.log", false});
-    ProcessFaults process_faults(scenario.faults, o->lockstep, o->can);
     int ecu_restarts = 0;
     bool plant_killed = false, ecu_killed = false;
     // --memory-every: the daemons' memory over the run (hil soak reads it).
@@ -458,6 +483,7 @@ void add_run_command(CLI::App& app) {
     if (gw) {
       gw->signal(SIGTERM);
       gw_rc = gw->wait();
+      fs::remove(dir / "gateway.control");  // no live faults after the run
     }
     stop_recorders();
     std::fprintf(stderr, "hil run: plantd exited %d, ecud exited %d%s\n", plant_rc, ecu_rc,
@@ -490,7 +516,10 @@ void add_run_command(CLI::App& app) {
       try {
         const auto log = tools::read_telemetry_log((dir / "telemetry.lcm").string());
         std::fprintf(stderr, "hil run: telemetry.lcm: %s\n", log.describe().c_str());
-        if (!log.plant.empty() && log.complete()) {
+        // A plantd killed by the scenario leaves no series of its own and no run end: the log,
+        // up to the kill, is all there is.
+        if (!log.plant.empty() && (log.complete() || plant_killed)) {
+          if (plant_killed) std::fprintf(stderr, "hil run: metrics up to the scheduled kill of plantd\n");
           m = tools::compute_metrics(log.plant, log.soil_edges, log.target_edges, tools::MetricsSettings{});
           from_log = true;
         } else if (!log.plant.empty()) {

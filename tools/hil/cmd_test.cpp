@@ -8,6 +8,7 @@
 // then the assertions on the recorded telemetry. Prints a table (every assertion's measured value
 // beside its bound), writes --junit FILE, exits 0 only if every assertion of every case passed
 // (1 otherwise; 2 a broken case file; 3 no CAN bus for a HIL mode).
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -113,6 +114,13 @@ tools::CaseRecording record_hil(const tools::TestCase& c, tools::TestMode mode, 
     return rec;
   }
   rec.log = tools::read_telemetry_log((dir / "telemetry.lcm").string());
+  if (mode == tools::TestMode::kRealtime) {
+    // Each daemon's clock starts with it: the ECU's records onto the plant's time (the recorder's
+    // receive times are on one clock).
+    const double shift = tools::rebase_ecu_onto_plant_time(rec.log);
+    std::fprintf(stderr, "hil test: %s (realtime): the ECU's records moved by %+.1f ms onto the plant's time\n",
+                 c.name.c_str(), shift * 1e3);
+  }
   // lcm-logger can lose messages at lockstep speed; plantd's own series is lossless: the plant's
   // assertions use it then (the log's loss still fails "complete", and is reported).
   if (rec.log.missing_plant_samples != 0 && fs::exists(dir / "plant.csv")) {
@@ -139,8 +147,8 @@ void add_test_command(CLI::App& app) {
   o->ecu = (runtime::default_config_dir() / "ecu.toml").string();
   auto* cmd = app.add_subcommand("test", "Run closed-loop test cases (faults + assertions); JUnit report");
   cmd->add_option("cases", o->cases, "test case files (docs/testing.md)")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--mode", o->mode, "run every case in this mode only: offline | lockstep")
-      ->check(CLI::IsMember({"offline", "lockstep"}));
+  cmd->add_option("--mode", o->mode, "run every case in this mode only: offline | lockstep | realtime")
+      ->check(CLI::IsMember({"offline", "lockstep", "realtime"}));
   cmd->add_option("--junit", o->junit, "write a JUnit XML report here");
   cmd->add_option("--out", o->out, "folder for the runs' recordings (one per case and mode)")->capture_default_str();
   cmd->add_option("--can", o->can, std::string(bridge::kBusSpecHelp) + " (HIL modes; the plant's side)")
@@ -157,9 +165,17 @@ void add_test_command(CLI::App& app) {
     for (const auto& c : cases) {
       std::vector<tools::TestMode> modes = c.modes;
       if (!o->mode.empty()) {
-        modes = {o->mode == "offline"    ? tools::TestMode::kOffline
-                 : o->mode == "lockstep" ? tools::TestMode::kLockstep
-                                         : tools::TestMode::kRealtime};
+        // --mode runs each case in that mode if the case can run in it (its [test] modes).
+        const auto only = o->mode == "offline"    ? tools::TestMode::kOffline
+                          : o->mode == "lockstep" ? tools::TestMode::kLockstep
+                                                  : tools::TestMode::kRealtime;
+        modes.clear();
+        if (std::find(c.modes.begin(), c.modes.end(), only) != c.modes.end()) {
+          modes.push_back(only);
+        } else {
+          std::printf("SKIP %s: not a %s case (its modes: %s)\n", c.name.c_str(), o->mode.c_str(),
+                      tools::modes_text(c.modes).c_str());
+        }
       }
       for (const auto mode : modes) {
         tools::CaseResult r;

@@ -34,5 +34,6 @@ void add_report_command(CLI::App& app);
 void add_bench_command(CLI::App& app);
 void add_test_command(CLI::App& app);
 void add_soak_command(CLI::App& app);
+void add_fault_command(CLI::App& app);
 
 }  // namespace hil::cli

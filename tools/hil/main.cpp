@@ -43,6 +43,7 @@ int main(int argc, char** argv) {
     hil::cli::add_bench_command(app);
     hil::cli::add_test_command(app);
     hil::cli::add_soak_command(app);
+    hil::cli::add_fault_command(app);
     try {
       app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

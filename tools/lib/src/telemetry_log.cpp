@@ -1,5 +1,7 @@
 #include "hil/tools/telemetry_log.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <map>
@@ -66,6 +68,7 @@ TelemetryLog read_telemetry_log(const std::string& path) {
         continue;
       }
       log.plant.push_back(m);
+      log.plant_received_us.push_back(ev->timestamp);
     } else if (ev->channel == bridge::kChannelEcu) {
       hil_lcm::ecu_state_t m{};
       if (!decode(m)) {
@@ -73,6 +76,7 @@ TelemetryLog read_telemetry_log(const std::string& path) {
         continue;
       }
       log.ecu.push_back(m);
+      log.ecu_received_us.push_back(ev->timestamp);
     } else if (ev->channel == bridge::kChannelEvents) {
       hil_lcm::run_event_t m{};
       if (!decode(m)) {
@@ -119,6 +123,49 @@ TelemetryLog read_telemetry_log(const std::string& path) {
                                " bytes)");
   }
   return log;
+}
+
+namespace {
+
+double record_time_s(const hil_lcm::plant_state_t& r) { return r.t_s; }
+double record_time_s(const hil_lcm::ecu_state_t& r) { return static_cast<double>(r.utime) * 1e-6; }
+
+// The median of (receive time - record time) [s].
+template <class Record>
+double median_offset_s(const std::vector<Record>& records, const std::vector<std::int64_t>& received_us) {
+  std::vector<double> d;
+  d.reserve(records.size());
+  for (std::size_t i = 0; i < records.size() && i < received_us.size(); ++i) {
+    d.push_back(static_cast<double>(received_us[i]) * 1e-6 - record_time_s(records[i]));
+  }
+  if (d.empty()) return 0.0;
+  auto mid = d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2);
+  std::nth_element(d.begin(), mid, d.end());
+  return *mid;
+}
+
+}  // namespace
+
+double rebase_ecu_onto_plant_time(TelemetryLog& log) {
+  if (log.plant.empty() || log.ecu.empty() || log.ecu_received_us.size() != log.ecu.size()) return 0.0;
+  const double plant_offset = median_offset_s(log.plant, log.plant_received_us);
+  // Each ecud instance (a restart starts its clock again: utime steps back) on its own.
+  double first_shift = 0.0;
+  std::size_t begin = 0;
+  while (begin < log.ecu.size()) {
+    std::size_t end = begin + 1;
+    while (end < log.ecu.size() && log.ecu[end].utime > log.ecu[end - 1].utime) ++end;
+    const std::vector<hil_lcm::ecu_state_t> part(log.ecu.begin() + static_cast<std::ptrdiff_t>(begin),
+                                                 log.ecu.begin() + static_cast<std::ptrdiff_t>(end));
+    const std::vector<std::int64_t> received(log.ecu_received_us.begin() + static_cast<std::ptrdiff_t>(begin),
+                                             log.ecu_received_us.begin() + static_cast<std::ptrdiff_t>(end));
+    const auto shift_us =
+        static_cast<std::int64_t>(std::llround((median_offset_s(part, received) - plant_offset) * 1e6));
+    for (std::size_t i = begin; i < end; ++i) log.ecu[i].utime += shift_us;
+    if (begin == 0) first_shift = static_cast<double>(shift_us) * 1e-6;
+    begin = end;
+  }
+  return first_shift;
 }
 
 }  // namespace hil::tools

@@ -410,6 +410,12 @@ const char* to_string(TestMode m) noexcept {
   }
 }
 
+std::string modes_text(const std::vector<TestMode>& modes) {
+  std::string out;
+  for (const auto m : modes) out += (out.empty() ? "" : ", ") + std::string(to_string(m));
+  return out;
+}
+
 TestCase load_test_case(const std::filesystem::path& path) {
   TestCase c;
   c.path = path;
@@ -435,9 +441,7 @@ TestCase load_test_case(const std::filesystem::path& path) {
       } else if (m == "lockstep") {
         c.modes.push_back(TestMode::kLockstep);
       } else if (m == "realtime") {
-        // The daemons' clocks start at different times in real time: the ECU's records would
-        // need re-basing onto the plant's time before windows can compare them.
-        throw ConfigError(t.where("modes") + ": \"realtime\" is not supported by hil test yet (use lockstep)");
+        c.modes.push_back(TestMode::kRealtime);
       } else {
         throw ConfigError(t.where("modes") + ": \"" + m + "\" is not one of: offline, lockstep, realtime");
       }

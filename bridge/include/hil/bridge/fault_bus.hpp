@@ -54,10 +54,20 @@ class FaultyBus final : private FaultSink {
   std::unique_ptr<Endpoint> plant_ep_, ecu_ep_;
 };
 
+// A control channel of the gateway (live faults, `hil fault`): while `fd()` is readable the
+// gateway calls on_readable() between frames with its injector and the present bench time.
+class GatewayControl {
+ public:
+  virtual ~GatewayControl() = default;
+  [[nodiscard]] virtual int fd() const noexcept = 0;
+  virtual void on_readable(BusFaultInjector& injector, std::int64_t bench_now_ns) noexcept = 0;
+};
+
 struct GatewaySettings {
-  bool lockstep = false;          // time from LockstepSync, else the wall clock since the first frame
-  std::int64_t max_run_ns = 0;    // wall time; 0: until a stop signal
-  std::int64_t idle_stop_ns = 0;  // stop after this long with no frame once frames came (0: never)
+  bool lockstep = false;              // time from LockstepSync, else the wall clock since the first frame
+  std::int64_t max_run_ns = 0;        // wall time; 0: until a stop signal
+  std::int64_t idle_stop_ns = 0;      // stop after this long with no frame once frames came (0: never)
+  GatewayControl* control = nullptr;  // live faults (pollable buses only)
 };
 
 struct GatewayRun {

@@ -165,6 +165,9 @@ class BusFaultInjector {
   // fault draws from its own stream).
   BusFaultInjector(const std::vector<FaultSpec>& faults, std::uint64_t seed);
 
+  // Adds a fault during the run (a live fault: `hil fault`); its random stream from `seed`.
+  // Allocates: outside the frame path's real-time guarantees (the gateway calls it between frames).
+  void add(const FaultSpec& fault, std::uint64_t seed);
   // Releases every delayed frame due at `now_ns` and the flood frames up to it.
   void advance(std::int64_t now_ns, FaultSink& out) noexcept;
   // One frame on its way to `to` at `now_ns` (call advance(now_ns) first).

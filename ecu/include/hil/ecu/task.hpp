@@ -31,7 +31,8 @@ struct EcuTaskCounters {
 struct EcuRun {
   EcuTaskCounters counters;
   bool stopped_by_policy = false;
-  runtime::TickTiming timing;  // real time only
+  bool reached_kill_time = false;  // lockstep: the sync of kill_at() came (ecud then dies by SIGKILL)
+  runtime::TickTiming timing;      // real time only
 };
 
 class EcuTask {
@@ -49,6 +50,10 @@ class EcuTask {
   // the overrun policy.
   [[nodiscard]] EcuRun run_deadline(runtime::DeadlinePacer& pacer, std::int64_t max_run_ns) noexcept;
 
+  // Lockstep: a scheduled kill (a process fault) at bench time `at_ns`: the sync of that period
+  // is not answered and run_lockstep() returns with reached_kill_time, so that the process dies at
+  // exactly that period however late the orchestrator's kill -9 arrives.
+  void kill_at(std::int64_t at_ns) noexcept { kill_at_ns_ = at_ns; }
   [[nodiscard]] const EcuTaskCounters& counters() const noexcept { return counters_; }
   // The plant's period as the last mismatching LockstepSync gave it [ns] (0: none).
   [[nodiscard]] std::int64_t plant_period_ns() const noexcept { return plant_period_ns_; }
@@ -63,6 +68,8 @@ class EcuTask {
   bridge::TelemetryPublisher* telemetry_;
   std::int64_t next_index_ = 0;  // period the frames received now belong to
   std::int64_t plant_period_ns_ = 0;
+  std::int64_t kill_at_ns_ = INT64_MAX;
+  bool killed_ = false;
   EcuTaskCounters counters_{};
 };
 

@@ -8,6 +8,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -43,6 +44,8 @@ class TomlReader {
   // Parses `path`; throws ConfigError with the parser's message and position on a syntax error.
   [[nodiscard]] static TomlReader open(const std::filesystem::path& path, std::vector<ParamDoc>* docs = nullptr,
                                        const std::vector<std::pair<std::string, double>>* overrides = nullptr);
+  // The same over TOML text (a fault sent during a run); `name` stands for the file in errors.
+  [[nodiscard]] static TomlReader parse(std::string_view text, const std::string& name);
   ~TomlReader();
   TomlReader(TomlReader&&) noexcept;
 

@@ -16,6 +16,8 @@ struct TelemetryLog {
   std::vector<hil_lcm::plant_state_t> plant;  // the plant records: compute_metrics(plant, ...)
   std::vector<hil_lcm::ecu_state_t> ecu;
   std::vector<hil_lcm::run_event_t> events;
+  // The recorder's receive time of each plant / ECU record (the LCM event's timestamp, us).
+  std::vector<std::int64_t> plant_received_us, ecu_received_us;
   std::vector<double> soil_edges, target_edges;
   std::string scenario, controller;  // from the run-start event
   std::map<std::string, std::uint64_t> events_per_channel;
@@ -35,5 +37,13 @@ struct TelemetryLog {
 
 // Throws runtime::ConfigError if the file does not exist or is not an LCM log at all.
 [[nodiscard]] TelemetryLog read_telemetry_log(const std::string& path);
+
+// Real time: plantd and ecud each stamp their records with their own clock (time since each one
+// started), so the ECU's times are off the plant's by the gap between the starts. One recorder
+// received both on one clock: the ECU's records are moved onto the plant's time by the difference
+// of the median (receive time - record time) of each; an ecud that was restarted (its utime steps
+// back) is moved instance by instance. Returns the first instance's shift [s] (0 when either side
+// has no records).
+double rebase_ecu_onto_plant_time(TelemetryLog& log);
 
 }  // namespace hil::tools

@@ -32,6 +32,7 @@ namespace hil::tools {
 
 enum class TestMode : std::uint8_t { kOffline, kLockstep, kRealtime };
 [[nodiscard]] const char* to_string(TestMode m) noexcept;
+[[nodiscard]] std::string modes_text(const std::vector<TestMode>& modes);  // "offline, lockstep"
 
 struct Expectation {
   enum class Check : std::uint8_t {
