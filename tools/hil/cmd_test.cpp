@@ -173,8 +173,8 @@ void add_test_command(CLI::App& app) {
         if (std::find(c.modes.begin(), c.modes.end(), only) != c.modes.end()) {
           modes.push_back(only);
         } else {
-          std::printf("SKIP %s: not a %s case (its modes: %s)\n", c.name.c_str(), o->mode.c_str(),
-                      tools::modes_text(c.modes).c_str());
+          std::printf("SKIP %s: runs in %s, not %s\n", c.name.c_str(), tools::modes_text(c.modes).c_str(),
+                      o->mode.c_str());
         }
       }
       for (const auto mode : modes) {
