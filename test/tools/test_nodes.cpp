@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 
 #include <gtest/gtest.h>
 
@@ -152,6 +153,19 @@ TEST(Nodes, HostCommandChangesTargetAndControllerAndEnable) {
   EXPECT_EQ(b.ecu.last_valve_V(), 2.8f);  // disabled: neutral
 }
 
+// Sends `f` from the tester, lets the ECU handle it, and returns its ParamAck (if it sent one).
+std::optional<db::ParamAck> param_ack_to(Bench& b, bridge::CanFrame f) {
+  if (b.tester.send(f) != bridge::BusStatus::kOk) return std::nullopt;
+  b.ecu.receive(0);
+  bridge::RxTimestamp ts{};
+  std::optional<db::ParamAck> ack;
+  while (b.tester.receive(f, ts) == bridge::BusStatus::kOk) {
+    db::ParamAck a;
+    if (f.id == db::ParamAck::kId && bridge::decode_frame(f, a).status == bridge::codec::DecodeStatus::kOk) ack = a;
+  }
+  return ack;
+}
+
 TEST(Nodes, ParamSetIsAnsweredWithParamAck) {
   Bench b;
   db::ParamSet req;
@@ -159,15 +173,9 @@ TEST(Nodes, ParamSetIsAnsweredWithParamAck) {
   req.param_value = 0.95f;  // out of range
   bridge::CanFrame f{};
   bridge::encode_frame(req, 0, f);
-  ASSERT_EQ(b.tester.send(f), bridge::BusStatus::kOk);
-  b.ecu.receive(0);
-  bridge::RxTimestamp ts{};
-  db::ParamAck ack;
-  bool got = false;
-  while (b.tester.receive(f, ts) == bridge::BusStatus::kOk) {
-    if (f.id == db::ParamAck::kId) got = bridge::decode_frame(f, ack).status == bridge::codec::DecodeStatus::kOk;
-  }
-  ASSERT_TRUE(got);
+  const auto got = param_ack_to(b, f);
+  ASSERT_TRUE(got.has_value());
+  const db::ParamAck& ack = *got;
   EXPECT_EQ(ack.param_status, db::ParamStatus::kOutOfRange);
   EXPECT_NEAR(ack.param_value, 0.2f, 1e-6f);
 }
@@ -187,18 +195,11 @@ TEST(Nodes, ParamSetControllerSelectTakesOnlyAWholeControllerNumber) {
     std::memcpy(&bits, &v, sizeof bits);
     for (int i = 0; i < 4; ++i) f.data[1 + i] = static_cast<std::uint8_t>(bits >> (8 * i));
     ASSERT_TRUE(bridge::e2e::protect(f, 0));
-    ASSERT_EQ(b.tester.send(f), bridge::BusStatus::kOk);
-    b.ecu.receive(0);
-    bridge::RxTimestamp ts{};
-    db::ParamAck ack;
-    bool got = false;
-    while (b.tester.receive(f, ts) == bridge::BusStatus::kOk) {
-      if (f.id == db::ParamAck::kId) got = bridge::decode_frame(f, ack).status == bridge::codec::DecodeStatus::kOk;
-    }
+    const auto ack = param_ack_to(b, f);
     // A NaN is outside the signal's range: the frame is rejected unanswered; the others get a refusal.
-    ASSERT_EQ(got, !std::isnan(v)) << v;
-    if (got) {
-      EXPECT_NE(ack.param_status, db::ParamStatus::kAccepted) << v;
+    ASSERT_EQ(ack.has_value(), !std::isnan(v)) << v;
+    if (ack) {
+      EXPECT_NE(ack->param_status, db::ParamStatus::kAccepted) << v;
     }
     EXPECT_EQ(b.ecu.controller_id(), db::ControllerId::kSmc) << v;
   }
