@@ -126,21 +126,21 @@ TEST(TelemetryLog, AStringLengthOfZeroIsAnUndecodableEvent) {
 TEST(TelemetryLog, EcuRecordsAreRebasedOntoThePlantClockInstanceByInstance) {
   tools::TelemetryLog log;
   constexpr std::int64_t kWallUs = 1'000'000'000;  // the recorder's clock at plant time 0
-  for (int k = 0; k < 300; ++k) {
+  for (std::int64_t k = 0; k < 300; ++k) {
     hil_lcm::plant_state_t p{};
-    p.t_s = 0.01 * k;
+    p.t_s = 0.01 * static_cast<double>(k);
     log.plant.push_back(p);
     log.plant_received_us.push_back(kWallUs + 10'000 * k + 300 + (k % 7) * 40);  // delivery 300..540 us
   }
   // First ecud started 0.25 s before the plant; killed at plant time 1.5 s; the second started at
   // plant time 2.0 s. Each publishes at plant time + 0.4 ms.
-  for (int k = 0; k < 150; ++k) {
+  for (std::int64_t k = 0; k < 150; ++k) {
     hil_lcm::ecu_state_t e{};
     e.utime = 250'000 + 10'000 * k;
     log.ecu.push_back(e);
     log.ecu_received_us.push_back(kWallUs + 10'000 * k + 400);
   }
-  for (int k = 0; k < 100; ++k) {
+  for (std::int64_t k = 0; k < 100; ++k) {
     hil_lcm::ecu_state_t e{};
     e.utime = 10'000 * k;
     log.ecu.push_back(e);
