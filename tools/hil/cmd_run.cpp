@@ -239,15 +239,7 @@ void add_run_command(CLI::App& app) {
                    o->controller.c_str());
       throw CommandResult{3};
     }
-    fs::path dir = o->out;
-    if (dir.empty()) {
-      char stamp[32];
-      const std::time_t now = std::time(nullptr);
-      std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
-      dir = fs::path("runs") / (scenario.name + "-" + o->controller + "-" + stamp);
-    }
-    fs::create_directories(dir);
-    dir = fs::absolute(dir);
+    const fs::path dir = make_run_folder(o->out, scenario.name + "-" + o->controller);
     copy_inputs(scenario, o->plant, o->ecu, dir);
     fs::copy_file(profile.path, dir / "profile.toml", fs::copy_options::overwrite_existing);
     if (fs::weakly_canonical(ecu_cfg.tractor_file) != fs::weakly_canonical(o->plant)) {

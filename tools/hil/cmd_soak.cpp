@@ -145,15 +145,7 @@ void add_soak_command(CLI::App& app) {
                                      "--seed",
                                      std::to_string(o->bench.seed),
                                      "--json"};
-    fs::path dir = o->out;
-    if (dir.empty()) {
-      char stamp[32];
-      const std::time_t now = std::time(nullptr);
-      std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
-      dir = fs::path("runs") / ("soak-" + o->controller + "-" + stamp);
-    }
-    fs::create_directories(dir);
-    dir = fs::absolute(dir);
+    const fs::path dir = make_run_folder(o->out, "soak-" + o->controller);
     argv.insert(argv.end(), {"--out", dir.string()});
     if (o->mlock) argv.push_back("--mlockall");
     if (o->priority > 0) argv.insert(argv.end(), {"--rt-priority", std::to_string(o->priority)});

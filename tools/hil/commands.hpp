@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -21,6 +22,9 @@ struct BenchOptions {
 };
 void add_bench_options(CLI::App* cmd, BenchOptions& o, const char* default_profile = "bench");
 [[nodiscard]] plant::Profile load_bench_profile(const BenchOptions& o);
+
+// A run's folder, created, as an absolute path: `given`, or runs/<stem>-<YYYYmmdd-HHMMSS>.
+[[nodiscard]] std::filesystem::path make_run_folder(const std::string& given, const std::string& stem);
 
 void add_plant_command(CLI::App& app);
 void add_params_command(CLI::App& app);

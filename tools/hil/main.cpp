@@ -1,5 +1,6 @@
 // `hil`: the product's one command line. Each subcommand lives in its own cmd_*.cpp.
 #include <cstdio>
+#include <ctime>
 #include <exception>
 
 #include <CLI/CLI.hpp>
@@ -24,6 +25,18 @@ void add_bench_options(CLI::App* cmd, BenchOptions& o, const char* default_profi
 }
 
 plant::Profile load_bench_profile(const BenchOptions& o) { return plant::load_profile(plant::profile_path(o.profile)); }
+
+std::filesystem::path make_run_folder(const std::string& given, const std::string& stem) {
+  std::filesystem::path dir = given;
+  if (dir.empty()) {
+    char stamp[32];
+    const std::time_t now = std::time(nullptr);
+    std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
+    dir = std::filesystem::path("runs") / (stem + "-" + stamp);
+  }
+  std::filesystem::create_directories(dir);
+  return std::filesystem::absolute(dir);
+}
 
 }  // namespace hil::cli
 

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
+#include <span>
 #include <sstream>
 #include <stdexcept>
 
@@ -132,7 +133,7 @@ double record_time_s(const hil_lcm::ecu_state_t& r) { return static_cast<double>
 
 // The median of (receive time - record time) [s].
 template <class Record>
-double median_offset_s(const std::vector<Record>& records, const std::vector<std::int64_t>& received_us) {
+double median_offset_s(std::span<const Record> records, std::span<const std::int64_t> received_us) {
   std::vector<double> d;
   d.reserve(records.size());
   for (std::size_t i = 0; i < records.size() && i < received_us.size(); ++i) {
@@ -148,19 +149,18 @@ double median_offset_s(const std::vector<Record>& records, const std::vector<std
 
 double rebase_ecu_onto_plant_time(TelemetryLog& log) {
   if (log.plant.empty() || log.ecu.empty() || log.ecu_received_us.size() != log.ecu.size()) return 0.0;
-  const double plant_offset = median_offset_s(log.plant, log.plant_received_us);
+  const double plant_offset = median_offset_s(std::span<const hil_lcm::plant_state_t>(log.plant),
+                                              std::span<const std::int64_t>(log.plant_received_us));
   // Each ecud instance (a restart starts its clock again: utime steps back) on its own.
   double first_shift = 0.0;
   std::size_t begin = 0;
   while (begin < log.ecu.size()) {
     std::size_t end = begin + 1;
     while (end < log.ecu.size() && log.ecu[end].utime > log.ecu[end - 1].utime) ++end;
-    const std::vector<hil_lcm::ecu_state_t> part(log.ecu.begin() + static_cast<std::ptrdiff_t>(begin),
-                                                 log.ecu.begin() + static_cast<std::ptrdiff_t>(end));
-    const std::vector<std::int64_t> received(log.ecu_received_us.begin() + static_cast<std::ptrdiff_t>(begin),
-                                             log.ecu_received_us.begin() + static_cast<std::ptrdiff_t>(end));
-    const auto shift_us =
-        static_cast<std::int64_t>(std::llround((median_offset_s(part, received) - plant_offset) * 1e6));
+    const double offset =
+        median_offset_s(std::span<const hil_lcm::ecu_state_t>(log.ecu).subspan(begin, end - begin),
+                        std::span<const std::int64_t>(log.ecu_received_us).subspan(begin, end - begin));
+    const auto shift_us = static_cast<std::int64_t>(std::llround((offset - plant_offset) * 1e6));
     for (std::size_t i = begin; i < end; ++i) log.ecu[i].utime += shift_us;
     if (begin == 0) first_shift = static_cast<double>(shift_us) * 1e-6;
     begin = end;
