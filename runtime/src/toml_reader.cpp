@@ -241,6 +241,32 @@ std::vector<std::string> TomlReader::strings(const std::string& key, const std::
   return out;
 }
 
+std::vector<double> TomlReader::numbers(const std::string& key, const std::string& unit,
+                                       const std::string& description) {
+  const auto* n = static_cast<const toml::node*>(node(key));
+  read_.push_back(key);
+  const toml::array* a = n->as_array();
+  if (a == nullptr || a->empty()) {
+    throw ConfigError(where(key) + ": expected a non-empty array of numbers in " + unit + " (" + description +
+                      "), got " + describe(*n));
+  }
+  std::vector<double> out;
+  for (const toml::node& e : *a) {
+    double v = 0.0;
+    if (e.is_floating_point()) {
+      v = *e.value<double>();
+    } else if (e.is_integer()) {
+      v = static_cast<double>(*e.value<std::int64_t>());
+    } else {
+      throw ConfigError(where(key) + ": expected an array of numbers in " + unit + " (" + description +
+                        "), got an element " + describe(e));
+    }
+    if (!std::isfinite(v)) throw ConfigError(where(key) + ": " + fmt_number(v) + " is not a finite number");
+    out.push_back(v);
+  }
+  return out;
+}
+
 void TomlReader::finish() const {
   for (const auto& [k, v] : *table_) {
     const std::string key(k.str());

@@ -1,30 +1,29 @@
-// `hil sweep`: a controller's metrics over a grid of tuning values, for fair tuning of every
-// controller by the same procedure (docs/results.md).
-#include <cmath>
+// `hil sweep`: controller rows over a grid of tuning values and a Monte Carlo of seeds, for fair
+// tuning of every controller by the same procedure (docs/results.md). A batch (docs/scale.md):
+// from the command line or a batch file, run on every local core or as a Slurm array job.
 #include <cstdio>
-#include <limits>
 #include <memory>
+#include <set>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
 #include "hil/bridge/controllers.hpp"
-#include "hil/tools/metrics.hpp"
-#include "hil/tools/offline.hpp"
+#include "hil/runtime/toml_reader.hpp"
+#include "hil/tools/batch.hpp"
 
 namespace hil::cli {
 namespace {
 
-struct Axis {
-  std::string key;
-  std::vector<double> values;
-};
-
-Axis parse_axis(const std::string& spec) {
+tools::BatchSpec::Axis parse_sweep_axis(const std::string& spec) {
   const auto eq = spec.find('=');
-  if (eq == std::string::npos) throw runtime::ConfigError("--set " + spec + ": expected section.key=v1,v2,...");
-  Axis a{spec.substr(0, eq), {}};
+  if (eq == std::string::npos || eq == 0) {
+    throw runtime::ConfigError("--set " + spec + ": expected section.key=v1,v2,...");
+  }
+  tools::BatchSpec::Axis a{spec.substr(0, eq), {}};
   std::stringstream ss(spec.substr(eq + 1));
   std::string item;
   while (std::getline(ss, item, ',')) {
@@ -40,92 +39,78 @@ Axis parse_axis(const std::string& spec) {
   return a;
 }
 
+// A scenario's key in the run ids: its file stem, with anything but letters, digits, _ and - as _.
+std::string scenario_key(const std::string& file, std::set<std::string>& taken) {
+  std::string key = std::filesystem::path(file).stem().string();
+  for (char& c : key) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+    if (!ok) c = '_';
+  }
+  if (key.empty()) key = "scenario";
+  std::string k = key;
+  for (int i = 2; taken.count(k) != 0; ++i) k = key + "-" + std::to_string(i);
+  taken.insert(k);
+  return k;
+}
+
 }  // namespace
 
 void add_sweep_command(CLI::App& app) {
   struct Options {
-    std::string plant, ecu, controller = "smc";
-    std::vector<std::string> scenarios, sets;
+    std::string plant, ecu, batch, out;
+    std::vector<std::string> controllers{"smc"}, scenarios, sets;
     BenchOptions bench;
-    int seeds = 1;
+    std::uint64_t seeds = 1;
+    double duration_s = 0.0;
+    bool json = false;
+    BatchExecOptions exec;
   };
   auto o = std::make_shared<Options>();
   o->plant = (runtime::default_config_dir() / "plant.toml").string();
   o->ecu = (runtime::default_config_dir() / "ecu.toml").string();
-  auto* cmd = app.add_subcommand("sweep", "Metrics of one controller over a grid of ecu.toml values");
+  auto* cmd = app.add_subcommand(
+      "sweep", "Metrics of controllers over a grid of ecu.toml values and seeds, on every core or on Slurm");
+  cmd->add_option("--batch", o->batch, "a batch file (docs/scale.md) instead of the options below");
   cmd->add_option("--config", o->plant, "plant parameter file")->capture_default_str();
   cmd->add_option("--ecu-config", o->ecu, "controller tuning file")->capture_default_str();
-  cmd->add_option("--scenario", o->scenarios, "scenario file(s)")->required();
-  cmd->add_option("--controller", o->controller, "smc | fuzzy-pid | pid")
+  cmd->add_option("--scenario", o->scenarios, "scenario file(s)");
+  cmd->add_option("--controller", o->controllers, "smc | fuzzy-pid | pid (repeatable: one row each)")
       ->check(CLI::IsMember(bridge::controller_names()))
       ->capture_default_str();
-  cmd->add_option("--set", o->sets, "section.key=v1,v2,... (repeatable: the grid is their product)")->required();
+  cmd->add_option("--set", o->sets, "section.key=v1,v2,... (repeatable: the grid is their product)");
   add_bench_options(cmd, o->bench);
-  cmd->add_option("--seeds", o->seeds, "seeds per point (seed, seed+1, ...): metrics are their means")
-      ->check(CLI::Range(1, 100000))
+  cmd->add_option("--seeds", o->seeds, "seeds per point (--seed, --seed + 1, ...): metrics are their means")
+      ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
+  cmd->add_option("--duration", o->duration_s, "override every scenario's duration [s]");
+  cmd->add_option("--out", o->out, "batch folder (default runs/sweep-<date>-<time>); the same folder resumes");
+  cmd->add_flag("--json", o->json, "print the summary as JSON (instead of the table)");
+  add_batch_exec_options(cmd, o->exec);
   cmd->callback([o] {
-    const auto profile = load_bench_profile(o->bench);
-    const auto plant_cfg = plant::load_plant_config(o->plant);
-    std::vector<Axis> axes;
-    for (const auto& s : o->sets) axes.push_back(parse_axis(s));
-    std::vector<plant::Scenario> scenarios;
-    for (const auto& s : o->scenarios) scenarios.push_back(plant::load_scenario(s));
-    std::vector<std::size_t> idx(axes.size(), 0);
-    std::printf(
-        "# %s, profile %s, seeds %llu..%llu (means over seeds); criterion: the sum over the scenarios of "
-        "the mean MAD\n",
-        o->controller.c_str(), profile.name.c_str(), static_cast<unsigned long long>(o->bench.seed),
-        static_cast<unsigned long long>(o->bench.seed + static_cast<std::uint64_t>(o->seeds) - 1));
-    for (const auto& a : axes) std::printf("%-28s ", a.key.c_str());
-    std::printf("%-26s %8s %8s %9s %8s %8s %9s %7s %7s\n", "scenario", "MAD", "MAD sd", "variance", "max dev",
-                "resp [s]", "overshoot", "d min", "d max");
-    double best = std::numeric_limits<double>::infinity();
-    std::vector<std::pair<std::string, double>> best_point;
-    while (true) {
-      std::vector<std::pair<std::string, double>> overrides;
-      for (std::size_t i = 0; i < axes.size(); ++i) overrides.emplace_back(axes[i].key, axes[i].values[idx[i]]);
-      const auto ecu_cfg = ecu::load_ecu_config(o->ecu, nullptr, &overrides);
-      double criterion = 0.0;
-      for (const auto& sc : scenarios) {
-        std::vector<tools::Metrics> per_seed;
-        for (int k = 0; k < o->seeds; ++k) {
-          const auto r = tools::run_offline(plant_cfg, ecu_cfg, sc, o->controller, profile,
-                                            o->bench.seed + static_cast<std::uint64_t>(k));
-          per_seed.push_back(tools::compute_metrics(r.plant.series, r.plant.soil_edges, r.plant.target_edges,
-                                                    tools::MetricsSettings{}));
-        }
-        const auto mean = [&](auto field) {
-          double s = 0.0;
-          for (const auto& m : per_seed) s += m.*field;
-          return s / static_cast<double>(per_seed.size());
-        };
-        const double mad = mean(&tools::Metrics::mad);
-        double var = 0.0;
-        for (const auto& m : per_seed) var += (m.mad - mad) * (m.mad - mad);
-        const double mad_sd = per_seed.size() > 1 ? std::sqrt(var / static_cast<double>(per_seed.size() - 1)) : 0.0;
-        criterion += mad;
-        for (const auto& ov : overrides) std::printf("%-28.6g ", ov.second);
-        std::printf("%-26s %8.4f %8.4f %9.6f %8.4f %8.2f %9.4f %7.2f %7.2f\n", sc.name.c_str(), mad, mad_sd,
-                    mean(&tools::Metrics::variance), mean(&tools::Metrics::max_dev),
-                    mean(&tools::Metrics::response_time_s), mean(&tools::Metrics::overshoot),
-                    mean(&tools::Metrics::depth_cm_min), mean(&tools::Metrics::depth_cm_max));
+    tools::BatchSpec spec;
+    if (!o->batch.empty()) {
+      spec = tools::load_batch(o->batch);
+    } else {
+      if (o->scenarios.empty()) throw runtime::ConfigError("hil sweep: --scenario (or --batch FILE) is required");
+      spec.plant_config = std::filesystem::absolute(o->plant);
+      const std::filesystem::path given(o->bench.profile);
+      spec.profile = (given.has_parent_path() || given.extension() == ".toml")
+                         ? std::filesystem::absolute(given).string()
+                         : o->bench.profile;
+      spec.seed_first = o->bench.seed;
+      spec.seeds = o->seeds;
+      spec.duration_s = o->duration_s;
+      std::set<std::string> taken;
+      for (const auto& s : o->scenarios)
+        spec.scenarios.push_back({scenario_key(s, taken), std::filesystem::absolute(s)});
+      std::set<std::string> rows;
+      for (const auto& c : o->controllers) {
+        if (!rows.insert(c).second) continue;
+        spec.rows.push_back({c, c, std::filesystem::absolute(o->ecu)});
       }
-      if (criterion < best) {
-        best = criterion;
-        best_point = overrides;
-      }
-      std::size_t i = 0;
-      for (; i < axes.size(); ++i) {
-        if (++idx[i] < axes[i].values.size()) break;
-        idx[i] = 0;
-      }
-      if (i == axes.size()) break;
+      for (const auto& s : o->sets) spec.grid.push_back(parse_sweep_axis(s));
     }
-    std::printf("# best by the criterion (%.5f):", best);
-    for (const auto& [key, value] : best_point) std::printf(" %s=%g", key.c_str(), value);
-    std::printf("\n");
-    throw CommandResult{0};
+    throw CommandResult{execute_batch(spec, make_run_folder(o->out, "sweep"), o->exec, o->json)};
   });
 }
 

@@ -3,10 +3,12 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "hil/plant/profile.hpp"
+#include "hil/tools/batch.hpp"
 
 namespace hil::cli {
 
@@ -26,6 +28,21 @@ void add_bench_options(CLI::App* cmd, BenchOptions& o, const char* default_profi
 // A run's folder, created, as an absolute path: `given`, or runs/<stem>-<YYYYmmdd-HHMMSS>.
 [[nodiscard]] std::filesystem::path make_run_folder(const std::string& given, const std::string& stem);
 
+// How a batch (hil sweep, hil paper) runs: here on -j processes, or as a Slurm array job.
+struct BatchExecOptions {
+  int jobs = 0;  // 0: the CPUs available
+  std::string progress = "auto";
+  bool slurm = false, slurm_print = false, slurm_wait = false;
+  std::size_t slurm_shards = 0;  // 0: one per run, at most 100
+  int slurm_cpus = 1;
+  std::vector<std::string> slurm_options;
+};
+void add_batch_exec_options(CLI::App* cmd, BatchExecOptions& o);
+// Writes the batch folder `dir`, then runs the batch here, merges it and prints its table (and
+// the timing), or submits it to Slurm. Returns the exit code (cmd_batch.cpp).
+[[nodiscard]] int execute_batch(const tools::BatchSpec& spec, const std::filesystem::path& dir,
+                                const BatchExecOptions& o, bool json);
+
 void add_plant_command(CLI::App& app);
 void add_params_command(CLI::App& app);
 void add_offline_command(CLI::App& app);
@@ -39,5 +56,7 @@ void add_bench_command(CLI::App& app);
 void add_test_command(CLI::App& app);
 void add_soak_command(CLI::App& app);
 void add_fault_command(CLI::App& app);
+void add_batch_commands(CLI::App& app);
+void add_merge_command(CLI::App& app);
 
 }  // namespace hil::cli

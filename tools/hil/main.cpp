@@ -57,6 +57,8 @@ int main(int argc, char** argv) {
     hil::cli::add_test_command(app);
     hil::cli::add_soak_command(app);
     hil::cli::add_fault_command(app);
+    hil::cli::add_batch_commands(app);
+    hil::cli::add_merge_command(app);
     try {
       app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

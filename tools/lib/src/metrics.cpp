@@ -142,8 +142,14 @@ std::vector<hil_lcm::plant_state_t> ensemble_mean(std::span<const std::vector<hi
     m.tick = runs[pick[0]][i].tick;
     m.t_s = runs[pick[0]][i].t_s;
     m.target_slip = runs[pick[0]][i].target_slip;
-    for (const std::size_t k : pick) {
-      const auto& r = runs[k][i];
+  }
+  // Run by run (each run's records read in order: the bootstrap calls this a thousand times); each
+  // period's sum still adds the runs in the order picked.
+  for (const std::size_t k : pick) {
+    const auto& run = runs[k];
+    for (std::size_t i = 0; i < n; ++i) {
+      auto& m = mean[i];
+      const auto& r = run[i];
       m.slip += w * r.slip;
       m.depth_m += w * r.depth_m;
       m.stroke_m += w * r.stroke_m;

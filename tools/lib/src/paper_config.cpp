@@ -19,15 +19,21 @@ double paper_value(TomlReader& t, const char* key, const char* unit) {
 
 }  // namespace
 
+MetricsSettings read_metrics_settings(TomlReader& t) {
+  MetricsSettings m;
+  m.band = t.number("settle_band", "1", 1e-4, 0.5, "settling band of the response time");
+  m.start_s = t.number("start_s", "s", 0, 1e4, "start of the evaluation");
+  m.smoothing_s =
+      t.number("settle_smoothing_s", "s", 0, 10, "moving average of the error for response time and overshoot");
+  return m;
+}
+
 PaperConfig load_paper_config(const std::filesystem::path& path) {
   TomlReader root = TomlReader::open(path);
   PaperConfig c;
   {
     auto t = root.section("metrics");
-    c.metrics.band = t.number("settle_band", "1", 1e-4, 0.5, "settling band of the response time");
-    c.metrics.start_s = t.number("start_s", "s", 0, 1e4, "start of the evaluation");
-    c.metrics.smoothing_s =
-        t.number("settle_smoothing_s", "s", 0, 10, "moving average of the error for response time and overshoot");
+    c.metrics = read_metrics_settings(t);
     t.finish();
   }
   {

@@ -66,6 +66,8 @@ class TomlReader {
   std::vector<TomlReader> tables(const std::string& name);
   // An array of strings (missing: empty).
   std::vector<std::string> strings(const std::string& key, const std::string& description);
+  // A non-empty array of finite numbers in `unit` (a sweep's grid values).
+  std::vector<double> numbers(const std::string& key, const std::string& unit, const std::string& description);
   // Marks a key as read by another reader of the same file (e.g. a tool's own tables).
   void skip(const std::string& key) { read_.push_back(key); }
 

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "hil/runtime/toml_reader.hpp"
 #include "hil/tools/metrics.hpp"
 
 namespace hil::tools {
@@ -31,6 +32,9 @@ struct PaperConfig {
   // The paired comparison over seeds: row `a` against row `b` (the paper's claim: a beats b).
   std::string compare_a, compare_b;
 };
+
+// A [metrics] table (settle_band, start_s, settle_smoothing_s), as paper.toml and batch files give it.
+[[nodiscard]] MetricsSettings read_metrics_settings(runtime::TomlReader& t);
 
 [[nodiscard]] PaperConfig load_paper_config(const std::filesystem::path& path);
 
