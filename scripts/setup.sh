@@ -14,6 +14,7 @@ APT_PACKAGES=(
   liblcm-dev liblcm-bin libglib2.0-dev
   can-utils iproute2
   libbenchmark-dev libmsgpack-cxx-dev
+  slurm-wlm munge
   python3 python3-venv python3-matplotlib python3-numpy python3-scipy python3-can python3-msgpack
 )
 

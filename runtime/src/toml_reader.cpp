@@ -242,7 +242,7 @@ std::vector<std::string> TomlReader::strings(const std::string& key, const std::
 }
 
 std::vector<double> TomlReader::numbers(const std::string& key, const std::string& unit,
-                                       const std::string& description) {
+                                        const std::string& description) {
   const auto* n = static_cast<const toml::node*>(node(key));
   read_.push_back(key);
   const toml::array* a = n->as_array();

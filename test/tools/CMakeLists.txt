@@ -57,3 +57,20 @@ set_tests_properties(micro_bench_runs PROPERTIES LABELS unit FAIL_REGULAR_EXPRES
 add_test(NAME hil_bench_command
   COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_bench_cmd.py $<TARGET_FILE:hil>)
 set_tests_properties(hil_bench_command PROPERTIES LABELS integration TIMEOUT 600 RUN_SERIAL TRUE)
+
+# Batches on this machine: -j 1 = -j 2, interrupt and resume, stale inputs, failing runs, shards.
+add_test(NAME batch_local
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_batch.py $<TARGET_FILE:hil> ${HIL_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/batch_local)
+set_tests_properties(batch_local PROPERTIES LABELS integration TIMEOUT 600 RUN_SERIAL TRUE)
+
+# A batch through a single-node Slurm cluster the test starts and stops (root, munge, slurm-wlm).
+add_test(NAME batch_slurm_cluster
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_slurm.py $<TARGET_FILE:hil> ${HIL_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/batch_slurm)
+set_tests_properties(batch_slurm_cluster PROPERTIES LABELS integration SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
+
+add_executable(test_batch test_batch.cpp)
+target_compile_definitions(test_batch PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")
+target_link_libraries(test_batch PRIVATE hil_tools GTest::gtest_main hil_warnings)
+gtest_discover_tests(test_batch PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

@@ -101,8 +101,9 @@ void add_sweep_command(CLI::App& app) {
       spec.seeds = o->seeds;
       spec.duration_s = o->duration_s;
       std::set<std::string> taken;
-      for (const auto& s : o->scenarios)
+      for (const auto& s : o->scenarios) {
         spec.scenarios.push_back({scenario_key(s, taken), std::filesystem::absolute(s)});
+      }
       std::set<std::string> rows;
       for (const auto& c : o->controllers) {
         if (!rows.insert(c).second) continue;

@@ -356,8 +356,9 @@ BatchContext::BatchContext(BatchSpec spec) : spec_(std::move(spec)) {
     }
   }
   for (const auto& row : spec_.rows) {
-    for (std::size_t p = 0; p < points_; ++p)
+    for (std::size_t p = 0; p < points_; ++p) {
       ecu_.push_back(ecu::load_ecu_config(row.ecu_config, nullptr, &point_overrides[p]));
+    }
   }
   // What every run depends on besides its own settings.
   Hash common;
@@ -550,8 +551,10 @@ class Progress {
     const double left = done > 0 ? elapsed / static_cast<double>(done) * static_cast<double>(todo_ - done) : NAN;
     if (style_ == ProgressStyle::Lines) {
       const std::size_t tenth = todo_ > 0 ? done * 10 / todo_ : 10;
-      if (!force && tenth == last_tenth_) return;
+      if ((!force && tenth == last_tenth_) || (printed_ && done == last_done_)) return;
       last_tenth_ = tenth;
+      last_done_ = done;
+      printed_ = true;
       std::fprintf(stderr, "batch: %zu/%zu runs done (%zu failed, %zu reused), %s elapsed, about %s left\n", done,
                    todo_, failed, reused_, format_duration(elapsed).c_str(), format_duration(left).c_str());
       return;
@@ -575,7 +578,8 @@ class Progress {
   std::size_t todo_, reused_;
   int jobs_;
   std::int64_t t0_;
-  std::size_t last_tenth_ = 0;
+  std::size_t last_tenth_ = 0, last_done_ = 0;
+  bool printed_ = false;
 };
 
 // A forked run: the child runs and commits, or leaves its cause in error.txt and exits 1.
@@ -705,7 +709,11 @@ fs::path write_slurm_job(const fs::path& dir, const SlurmJob& job) {
        "\n# Submit it from this folder (its task logs land here):\n#   cd " + quote(slurm.string()) +
        " && sbatch array.sbatch\n# When every task has ended: hil merge " + quote(fs::absolute(dir).string()) +
        "\n# A task that failed or was cut short: submit again; the runs already done are kept.\n";
-  s += "#SBATCH --job-name=" + job.job_name + "\n";
+  std::string name = job.job_name;  // a #SBATCH line is split at blanks: letters, digits, _ - . only
+  for (char& c : name) {
+    if (!id_safe(std::string(1, c)) && c != '.') c = '_';
+  }
+  s += "#SBATCH --job-name=" + name + "\n";
   s += "#SBATCH --array=0-" + std::to_string(job.shards - 1) + "\n";
   s += "#SBATCH --ntasks=1\n";
   s += "#SBATCH --cpus-per-task=" + std::to_string(job.cpus_per_task) + "\n";
@@ -715,7 +723,7 @@ fs::path write_slurm_job(const fs::path& dir, const SlurmJob& job) {
   s += "exec " + quote(job.hil.string()) + " batch run " + quote(fs::absolute(dir).string()) +
        " --shard \"$SLURM_ARRAY_TASK_ID\" --shards " + std::to_string(job.shards) +
        " -j \"${SLURM_CPUS_PER_TASK:-1}\" --progress lines\n";
-  const auto path = slurm / "array.sbatch";
+  auto path = slurm / "array.sbatch";
   runtime::write_text_file(path, s);
   fs::permissions(path, fs::perms::owner_exec | fs::perms::group_exec | fs::perms::others_exec, fs::perm_options::add);
   return path;

@@ -328,9 +328,8 @@ void merge_paper(const BatchContext& ctx, const fs::path& dir, MergedBatch& out)
       std::size_t call = 0;
       const auto ci = tools::bootstrap_interval(seeds, [&](std::span<const std::size_t> pick) {
         if (call == resampled.size()) {
-          resampled.emplace_back(
-              tools::compute_metrics(ens_a.mean(pick), soil_edges, target_edges, paper.metrics),
-              tools::compute_metrics(ens_b.mean(pick), soil_edges, target_edges, paper.metrics));
+          resampled.emplace_back(tools::compute_metrics(ens_a.mean(pick), soil_edges, target_edges, paper.metrics),
+                                 tools::compute_metrics(ens_b.mean(pick), soil_edges, target_edges, paper.metrics));
         }
         const auto& [ma, mb] = resampled[call++];
         return c.get(ma) - c.get(mb);
