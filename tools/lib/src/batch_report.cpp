@@ -167,6 +167,15 @@ class Ensemble {
   std::vector<hil_lcm::plant_state_t> out_;
 };
 
+// A run's file under the name the results folder gives it: a hard link (the same folder tree), or a
+// copy where links are not possible.
+void link_or_copy(const fs::path& from, const fs::path& to) {
+  fs::remove(to);
+  std::error_code ec;
+  fs::create_hard_link(from, to, ec);
+  if (ec) fs::copy_file(from, to, fs::copy_options::overwrite_existing);
+}
+
 // The index of a run in the expansion (scenario, row, grid point, seed: batch.cpp's order).
 std::size_t run_index(const BatchContext& ctx, std::size_t scenario, std::size_t row, std::size_t seed_index,
                       std::size_t point = 0) {
@@ -212,8 +221,8 @@ void merge_paper(const BatchContext& ctx, const fs::path& dir, MergedBatch& out)
           soil_edges = res->soil_edges;
           target_edges = res->target_edges;
           const auto folder = run_folder(dir, run);
-          fs::copy_file(folder / "plant.csv", stem.string() + ".csv", fs::copy_options::overwrite_existing);
-          fs::copy_file(folder / "telemetry.lcm", stem.string() + ".lcm", fs::copy_options::overwrite_existing);
+          link_or_copy(folder / "plant.csv", stem.string() + ".csv");
+          link_or_copy(folder / "telemetry.lcm", stem.string() + ".lcm");
         }
         out.cpu_s += res->cpu_s;
         out.simulated_s += res->simulated_s;
