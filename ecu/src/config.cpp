@@ -1,5 +1,9 @@
 #include "hil/ecu/config.hpp"
 
+#include <string>
+
+#include "hil/ecu/params.hpp"
+
 namespace hil::ecu {
 
 using runtime::ConfigError;
@@ -7,6 +11,14 @@ using runtime::TomlReader;
 
 namespace {
 float f(double v) { return static_cast<float>(v); }
+
+// A gain the operator may also change while the bench runs: its key, unit, range and description
+// from the ParamSet table (params.hpp), so the file and the bus accept the same values.
+float tunable(TomlReader& t, ParamId id) {
+  const ParamInfo* p = find_param(static_cast<std::uint8_t>(id));
+  const std::string name = p->name;
+  return f(t.number(name.substr(name.find('.') + 1), p->unit, p->min, p->max, p->description));
+}
 }  // namespace
 
 EcuConfig load_ecu_config(const std::filesystem::path& path, std::vector<runtime::ParamDoc>* docs,
@@ -43,11 +55,11 @@ EcuConfig load_ecu_config(const std::filesystem::path& path, std::vector<runtime
   {
     auto t = root.section("smc");
     auto& s = c.smc;
-    s.C = f(t.number("sliding_coeff_C", "1", 1e-3, 100, "sliding mode coefficient C"));
-    s.epsilon_per_s = f(t.number("epsilon_per_s", "1/s", 0, 100, "constant-rate reaching term eps"));
-    s.k_per_s = f(t.number("k_per_s", "1/s", 0, 100, "exponential reaching term k"));
-    s.psi = f(t.number("boundary_layer_psi", "1", 1e-5, 1, "boundary layer thickness psi"));
-    s.position_gain_per_s = f(t.number("position_gain_per_s", "1/s", 0.1, 100, "inner piston position loop gain K_x"));
+    s.C = tunable(t, ParamId::kSmcC);
+    s.epsilon_per_s = tunable(t, ParamId::kSmcEpsilon);
+    s.k_per_s = tunable(t, ParamId::kSmcK);
+    s.psi = tunable(t, ParamId::kSmcPsi);
+    s.position_gain_per_s = tunable(t, ParamId::kSmcPositionGain);
     s.depth_min_m = f(t.number("depth_min_m", "m", 0, 0.5, "smallest depth demand"));
     s.depth_max_m = f(t.number("depth_max_m", "m", 0.01, 0.8, "largest depth demand"));
     s.min_depth_for_soil_estimate_m =
@@ -60,14 +72,14 @@ EcuConfig load_ecu_config(const std::filesystem::path& path, std::vector<runtime
   {
     auto t = root.section("fuzzy_pid");
     auto& z = c.fuzzy;
-    z.kp0 = f(t.number("kp0", "V/1", 0, 1000, "initial Kp"));
-    z.ki0 = f(t.number("ki0", "V/s", 0, 1000, "initial Ki"));
-    z.kd0 = f(t.number("kd0", "V s", 0, 1000, "initial Kd"));
-    z.q_p = f(t.number("q_p", "V", 0, 100, "scale of dKp"));
-    z.q_i = f(t.number("q_i", "V/s", 0, 100, "scale of dKi"));
-    z.q_d = f(t.number("q_d", "V s", 0, 100, "scale of dKd"));
-    z.e_scale = f(t.number("e_scale", "1", 1e-3, 1e3, "quantisation factor of e"));
-    z.ec_scale = f(t.number("ec_scale", "s", 1e-4, 1e3, "quantisation factor of ec"));
+    z.kp0 = tunable(t, ParamId::kFuzzyKp0);
+    z.ki0 = tunable(t, ParamId::kFuzzyKi0);
+    z.kd0 = tunable(t, ParamId::kFuzzyKd0);
+    z.q_p = tunable(t, ParamId::kFuzzyQp);
+    z.q_i = tunable(t, ParamId::kFuzzyQi);
+    z.q_d = tunable(t, ParamId::kFuzzyQd);
+    z.e_scale = tunable(t, ParamId::kFuzzyEScale);
+    z.ec_scale = tunable(t, ParamId::kFuzzyEcScale);
     z.input_half_range = f(t.number("input_half_range", "1", 0.01, 10, "half width of the e/ec universe"));
     z.input_sigma = crossing_half_sigma(z.input_half_range);
     z.output_half_range = f(t.number("output_half_range", "1", 0.01, 100, "half width of the dK universe"));
@@ -82,9 +94,9 @@ EcuConfig load_ecu_config(const std::filesystem::path& path, std::vector<runtime
   {
     auto t = root.section("pid");
     auto& p = c.pid;
-    p.kp = f(t.number("kp", "V/1", 0, 1000, "proportional gain"));
-    p.ki = f(t.number("ki", "V/s", 0, 1000, "integral gain"));
-    p.kd = f(t.number("kd", "V s", 0, 1000, "derivative gain"));
+    p.kp = tunable(t, ParamId::kPidKp);
+    p.ki = tunable(t, ParamId::kPidKi);
+    p.kd = tunable(t, ParamId::kPidKd);
     p.output_limit_V = f(t.number("output_limit_V", "V", 0.01, 5, "|u| limit beyond the dead band"));
     t.finish();
   }

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "hil/bridge/frame_codec.hpp"
+#include "hil/ecu/params.hpp"
 
 namespace hil::ecu {
 namespace {
@@ -131,30 +132,33 @@ void EcuNode::handle_param(const bridge::CanFrame& fr, std::int64_t now_ns) noex
   ack.param_status = db::ParamStatus::kAccepted;
   const bool write = req.param_operation == db::ParamOperation::kWrite;
   const float v = req.param_value;
-  switch (static_cast<EcuParam>(req.param_id)) {
-    case EcuParam::kTargetSlip:
-      if (write && (!(v >= 0.0f) || v > 0.9f)) {
-        ack.param_status = db::ParamStatus::kOutOfRange;
-      } else if (write) {
-        target_ = v;
-      }
+  const ParamInfo* info = find_param(req.param_id);
+  if (info == nullptr) {
+    ack.param_status = db::ParamStatus::kUnknownId;
+  } else if (write && !in_range(*info, v)) {
+    ack.param_status = db::ParamStatus::kOutOfRange;  // the value in effect is answered
+  }
+  const bool apply = write && ack.param_status == db::ParamStatus::kAccepted;
+  switch (info != nullptr ? info->id : ParamId{}) {
+    case ParamId::kTargetSlip:
+      if (apply) target_ = v;
       ack.param_value = target_;
       break;
-    case EcuParam::kEnable:
-      if (write) {
+    case ParamId::kEnable:
+      if (apply) {
         const bool en = v != 0.0f;
         if (en != enabled_) controller_needs_reset_ = true;
         enabled_ = en;
       }
       ack.param_value = enabled_ ? 1.0f : 0.0f;
       break;
-    case EcuParam::kControllerSelect: {
-      // A controller number is a whole number (NaN, 1.5 or 3e14 are out of range, not truncated).
-      const bool whole = v >= 0.0f && v <= 255.0f && std::floor(v) == v;
-      const auto id = static_cast<db::ControllerId>(whole ? static_cast<std::uint8_t>(v) : std::uint8_t{0xFF});
-      if (write && (!whole || !db::is_known(id) || controllers_[static_cast<std::size_t>(id)] == nullptr)) {
+    case ParamId::kControllerSelect: {
+      // A controller number is a whole number (1.5 is out of range, not truncated).
+      const bool whole = std::floor(v) == v;
+      const auto id = static_cast<db::ControllerId>(whole && apply ? static_cast<std::uint8_t>(v) : std::uint8_t{0xFF});
+      if (apply && (!db::is_known(id) || controllers_[static_cast<std::size_t>(id)] == nullptr)) {
         ack.param_status = db::ParamStatus::kOutOfRange;
-      } else if (write && id != selected_) {
+      } else if (apply && id != selected_) {
         selected_ = id;
         controller_needs_reset_ = true;
       }
@@ -162,7 +166,17 @@ void EcuNode::handle_param(const bridge::CanFrame& fr, std::int64_t now_ns) noex
       break;
     }
     default:
-      ack.param_status = db::ParamStatus::kUnknownId;
+      if (info != nullptr) {
+        // A controller gain: the controller's live value, changed between two periods.
+        SlipController* c = info->owner < controllers_.size() ? controllers_[info->owner] : nullptr;
+        float* gain = c != nullptr ? c->tunable(info->id) : nullptr;
+        if (gain == nullptr) {
+          ack.param_status = db::ParamStatus::kUnknownId;  // that controller is not built in this ECU
+        } else {
+          if (apply) *gain = v;
+          ack.param_value = *gain;
+        }
+      }
       break;
   }
   bridge::CanFrame out{};

@@ -74,3 +74,9 @@ add_executable(test_batch test_batch.cpp)
 target_compile_definitions(test_batch PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")
 target_link_libraries(test_batch PRIVATE hil_tools GTest::gtest_main hil_warnings)
 gtest_discover_tests(test_batch PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# hil set / hil get against a running ecud on the UDP bus (a private network namespace, root).
+add_test(NAME hil_set_get_on_udp
+  COMMAND ${HIL_SOURCE_DIR}/test/netns_run.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_set_get.py
+          $<TARGET_FILE:hil> $<TARGET_FILE:ecud>)
+set_tests_properties(hil_set_get_on_udp PROPERTIES LABELS hil-udp SKIP_RETURN_CODE 77 TIMEOUT 300)

@@ -20,11 +20,7 @@ import subprocess
 import sys
 import time
 
-CHECKS = []
-
-
-def check(name, ok, detail=""):
-    CHECKS.append((name, bool(ok), detail))
+from checklist import check, report
 
 
 def run(argv, **kw):
@@ -185,12 +181,7 @@ def main():
     check("hil merge on a folder that is no batch: exit 2 saying so",
           nb.returncode == 2 and "not a batch folder" in nb.stderr, nb.stderr.strip())
 
-    failed = 0
-    for name, ok, detail in CHECKS:
-        failed += 0 if ok else 1
-        print(f"{'ok  ' if ok else 'FAIL'} {name}" + ("" if ok else f": {detail}"))
-    print(f"{len(CHECKS) - failed} passed, {failed} failed")
-    return 1 if failed else 0
+    return report()
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@
 #include "hil/bridge/in_memory_can_bus.hpp"
 #include "hil/ecu/design.hpp"
 #include "hil/ecu/node.hpp"
+#include "hil/ecu/params.hpp"
 #include "hil/ecu/task.hpp"
 #include "hil/plant/assembly.hpp"
 #include "hil/plant/node.hpp"
@@ -169,7 +170,7 @@ std::optional<db::ParamAck> param_ack_to(Bench& b, bridge::CanFrame f) {
 TEST(Nodes, ParamSetIsAnsweredWithParamAck) {
   Bench b;
   db::ParamSet req;
-  req.param_id = static_cast<std::uint8_t>(ecu::EcuParam::kTargetSlip);
+  req.param_id = static_cast<std::uint8_t>(ecu::ParamId::kTargetSlip);
   req.param_value = 0.95f;  // out of range
   bridge::CanFrame f{};
   bridge::encode_frame(req, 0, f);
@@ -180,13 +181,85 @@ TEST(Nodes, ParamSetIsAnsweredWithParamAck) {
   EXPECT_NEAR(ack.param_value, 0.2f, 1e-6f);
 }
 
+// A ParamSet of `id` (write or read) with alive counter `counter`, answered.
+std::optional<db::ParamAck> param_request(Bench& b, std::uint8_t id, float value, bool write, std::uint8_t counter) {
+  db::ParamSet req;
+  req.param_id = id;
+  req.param_value = value;
+  req.param_operation = write ? db::ParamOperation::kWrite : db::ParamOperation::kRead;
+  bridge::CanFrame f{};
+  bridge::encode_frame(req, counter, f);
+  return param_ack_to(b, f);
+}
+
+// Every controller gain of params.hpp over the bus: read (the tuning's value), written in range
+// (accepted, the controller's live value changes), written out of range on either side and as
+// the wrong id (refused with the reason, nothing changes).
+TEST(Nodes, EveryGainIsReadAndWrittenOverParamSetAndRefusedOutOfItsRange) {
+  Bench b;
+  std::uint8_t counter = 0;
+  const auto next = [&] { return static_cast<std::uint8_t>(counter++ & 0x0F); };
+  int gains = 0;
+  for (const auto& p : ecu::ecu_params()) {
+    if (p.owner == ecu::kNodeOwner) continue;
+    ++gains;
+    const auto id = static_cast<std::uint8_t>(p.id);
+    float* live = b.controllers.raw.at(p.owner)->tunable(p.id);
+    ASSERT_NE(live, nullptr) << p.name;
+    const float before = *live;
+    auto ack = param_request(b, id, 0.0f, false, next());
+    ASSERT_TRUE(ack.has_value()) << p.name;
+    EXPECT_EQ(ack->param_status, db::ParamStatus::kAccepted) << p.name;
+    EXPECT_EQ(ack->param_value, before) << p.name << ": a read answers the value in effect";
+    const auto v = static_cast<float>(p.min + 0.37 * (p.max - p.min));
+    ack = param_request(b, id, v, true, next());
+    ASSERT_TRUE(ack.has_value()) << p.name;
+    EXPECT_EQ(ack->param_status, db::ParamStatus::kAccepted) << p.name;
+    EXPECT_EQ(ack->param_value, v) << p.name;
+    EXPECT_EQ(*live, v) << p.name << ": the controller uses the new value";
+    for (const double bad : {p.max * 1.5 + 1.0, p.min - 1.0}) {
+      ack = param_request(b, id, static_cast<float>(bad), true, next());
+      ASSERT_TRUE(ack.has_value()) << p.name;
+      EXPECT_EQ(ack->param_status, db::ParamStatus::kOutOfRange) << p.name << " = " << bad;
+      EXPECT_EQ(ack->param_value, v) << p.name << ": a refusal answers the value still in effect";
+      EXPECT_EQ(*live, v) << p.name;
+    }
+  }
+  EXPECT_EQ(gains, 16) << "SMC 5, fuzzy PID 8, PID 3";
+  const auto ack = param_request(b, 99, 1.0f, true, next());
+  ASSERT_TRUE(ack.has_value());
+  EXPECT_EQ(ack->param_status, db::ParamStatus::kUnknownId);
+}
+
+// A gain written between two periods acts from the next period on: the PID with a larger Kp
+// drives the valve differently from an unchanged twin on the same inputs.
+TEST(Nodes, AGainWrittenOverTheBusActsFromTheNextPeriod) {
+  Bench a, b;
+  for (Bench* x : {&a, &b}) {
+    const auto ack = param_request(*x, static_cast<std::uint8_t>(ecu::ParamId::kControllerSelect), 2.0f, true, 0);
+    ASSERT_TRUE(ack.has_value());
+    ASSERT_EQ(ack->param_status, db::ParamStatus::kAccepted);
+  }
+  for (int k = 0; k < 30; ++k) {
+    (void)a.period();
+    (void)b.period();
+  }
+  ASSERT_EQ(a.ecu.last_valve_V(), b.ecu.last_valve_V());
+  const auto ack = param_request(b, static_cast<std::uint8_t>(ecu::ParamId::kPidKp), 200.0f, true, 1);
+  ASSERT_TRUE(ack.has_value());
+  ASSERT_EQ(ack->param_status, db::ParamStatus::kAccepted);
+  (void)a.period();
+  (void)b.period();
+  EXPECT_NE(a.ecu.last_valve_V(), b.ecu.last_valve_V());
+}
+
 // Found by test/fuzz/fuzz_can_frames (its corpus keeps the input): a ControllerSelect value that is
 // not a whole controller number was cast to an integer (undefined for 3e14; 1.5 selected the PID).
 TEST(Nodes, ParamSetControllerSelectTakesOnlyAWholeControllerNumber) {
   for (const float v : {2.6e14f, 1.5f, -1.0f, std::numeric_limits<float>::quiet_NaN(), 255.0f}) {
     Bench b;
     db::ParamSet req;
-    req.param_id = static_cast<std::uint8_t>(ecu::EcuParam::kControllerSelect);
+    req.param_id = static_cast<std::uint8_t>(ecu::ParamId::kControllerSelect);
     req.param_operation = db::ParamOperation::kWrite;
     bridge::CanFrame f{};
     bridge::encode_frame(req, 0, f);

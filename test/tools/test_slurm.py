@@ -15,11 +15,7 @@ import subprocess
 import sys
 import time
 
-CHECKS = []
-
-
-def check(name, ok, detail=""):
-    CHECKS.append((name, bool(ok), detail))
+from checklist import check, report
 
 
 def free_port():
@@ -191,12 +187,7 @@ def main():
     finally:
         cluster.stop()
 
-    failed = 0
-    for name, ok, detail in CHECKS:
-        failed += 0 if ok else 1
-        print(f"{'ok  ' if ok else 'FAIL'} {name}" + ("" if ok else f": {detail}"))
-    print(f"{len(CHECKS) - failed} passed, {failed} failed")
-    return 1 if failed else 0
+    return report()
 
 
 if __name__ == "__main__":

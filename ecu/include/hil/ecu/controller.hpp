@@ -4,6 +4,8 @@
 // update().
 #pragma once
 
+#include "hil/ecu/params.hpp"
+
 namespace hil::ecu {
 
 // Sensor signals as the ECU decodes them from the bus each control period (SI units).
@@ -40,6 +42,12 @@ class SlipController {
   virtual float update(const SensorSignals& in, float target_slip) noexcept = 0;
   virtual ControllerTelemetry telemetry() const noexcept = 0;
   virtual const char* name() const noexcept = 0;
+  // The live value of one of its gains (params.hpp), which the node reads and writes between two
+  // periods (ParamSet); nullptr if the gain is not this controller's.
+  virtual float* tunable(ParamId id) noexcept {
+    (void)id;
+    return nullptr;
+  }
 };
 
 // Output stage of the PID-type controllers: a command u in volts beyond the valve's dead band

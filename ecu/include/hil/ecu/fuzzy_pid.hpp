@@ -137,6 +137,28 @@ class FuzzyPidController final : public SlipController {
   float update(const SensorSignals& in, float target_slip) noexcept override;
   ControllerTelemetry telemetry() const noexcept override;
   const char* name() const noexcept override { return "fuzzy-pid"; }
+  float* tunable(ParamId id) noexcept override {
+    switch (id) {
+      case ParamId::kFuzzyKp0:
+        return &params_.kp0;
+      case ParamId::kFuzzyKi0:
+        return &params_.ki0;
+      case ParamId::kFuzzyKd0:
+        return &params_.kd0;
+      case ParamId::kFuzzyQp:
+        return &params_.q_p;
+      case ParamId::kFuzzyQi:
+        return &params_.q_i;
+      case ParamId::kFuzzyQd:
+        return &params_.q_d;
+      case ParamId::kFuzzyEScale:
+        return &params_.e_scale;
+      case ParamId::kFuzzyEcScale:
+        return &params_.ec_scale;
+      default:
+        return nullptr;
+    }
+  }
 
   // Pure fuzzy inference on quantised inputs (e_scale/ec_scale already applied); the inputs are
   // clamped to the input universe here.

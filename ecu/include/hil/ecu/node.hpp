@@ -43,8 +43,7 @@ struct EcuNodeCounters {
   std::uint64_t safe_entries = 0;
 };
 
-// The ECU's tunable parameters reachable over ParamSet/ParamAck (ids in docs/can-protocol.md).
-enum class EcuParam : std::uint8_t { kTargetSlip = 1, kEnable = 2, kControllerSelect = 3 };
+// The ECU's parameters reachable over ParamSet/ParamAck: params.hpp (ids in docs/can-protocol.md).
 
 class EcuNode {
  public:

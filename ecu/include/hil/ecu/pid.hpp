@@ -40,6 +40,18 @@ class PidController final : public SlipController {
   float update(const SensorSignals& in, float target_slip) noexcept override;
   ControllerTelemetry telemetry() const noexcept override;
   const char* name() const noexcept override { return "pid"; }
+  float* tunable(ParamId id) noexcept override {
+    switch (id) {
+      case ParamId::kPidKp:
+        return &params_.kp;
+      case ParamId::kPidKi:
+        return &params_.ki;
+      case ParamId::kPidKd:
+        return &params_.kd;
+      default:
+        return nullptr;
+    }
+  }
 
   const PidParams& params() const noexcept { return params_; }
   float command_min_V() const noexcept { return u_min_V_; }  // lower limit of u, V (< 0)

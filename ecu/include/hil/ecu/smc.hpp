@@ -64,6 +64,22 @@ class SlidingModeController final : public SlipController {
   float update(const SensorSignals& in, float target_slip) noexcept override;
   ControllerTelemetry telemetry() const noexcept override { return tel_; }
   const char* name() const noexcept override { return "smc"; }
+  float* tunable(ParamId id) noexcept override {
+    switch (id) {
+      case ParamId::kSmcC:
+        return &p_.sliding_coeff_C;
+      case ParamId::kSmcEpsilon:
+        return &p_.epsilon_per_s;
+      case ParamId::kSmcK:
+        return &p_.k_per_s;
+      case ParamId::kSmcPsi:
+        return &p_.boundary_layer_psi;
+      case ParamId::kSmcPositionGain:
+        return &p_.position_gain_per_s;
+      default:
+        return nullptr;
+    }
+  }
 
   // The pieces, for tests: the reaching law and the equivalent control (eq. 12) in newtons.
   float reaching_law(float s) const noexcept;
