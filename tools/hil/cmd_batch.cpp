@@ -8,6 +8,7 @@
 // Exit codes: 0 ok; 1 runs failed or have no result (each named with its cause); 2 a bad batch
 // description; 3 a run's integrator failed (the table is written); 130 interrupted (the runs
 // committed stay: the same command resumes).
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -182,7 +183,8 @@ int execute_batch(const tools::BatchSpec& spec, const fs::path& dir, const Batch
   const int jobs = o.jobs > 0 ? o.jobs : tools::available_cpus();
   std::vector<std::size_t> all(ctx.runs().size());
   for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
-  std::fprintf(stderr, "batch: %zu runs in %s, %d at a time\n", all.size(), dir.c_str(), jobs);
+  std::fprintf(stderr, "batch: %zu runs in %s, %zu at a time\n", all.size(), dir.c_str(),
+               std::min(all.size(), static_cast<std::size_t>(jobs)));
   const auto pool = tools::run_pool(ctx, dir, all, jobs, progress_style(o.progress));
   if (const int rc = report_pool(pool, dir, "the same command"); rc != 0) return rc;
   const auto merged = tools::merge_batch(ctx, dir);
