@@ -118,4 +118,11 @@ std::optional<std::filesystem::path> find_program(const std::string& program) {
   return std::nullopt;
 }
 
+std::filesystem::path self_executable() {
+  std::error_code ec;
+  auto p = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (ec) throw std::runtime_error("cannot find this program's own file (/proc/self/exe): " + ec.message());
+  return p;
+}
+
 }  // namespace hil::runtime

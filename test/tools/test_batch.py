@@ -102,6 +102,12 @@ def main():
     again = run(longer + ["--out", out, "-j", "2"])
     check("the same command resumes: the runs done are reused",
           again.returncode == 0 and f"{done} reused" in again.stdout, again.stdout[-300:] + again.stderr[-300:])
+    short = []
+    for d in sorted(os.listdir(os.path.join(out, "runs"))):
+        res = os.path.join(out, "runs", d, "result.json")
+        if os.path.exists(res) and abs(json.load(open(res))["simulated_s"] - 30.0) > 0.02:
+            short.append(d)
+    check("no run cut short by the stop was committed (every result simulated the 30 s)", not short, f"{short}")
     check("the resumed batch's table equals the uninterrupted one's",
           ref.returncode == 0 and again.returncode == 0
           and read(os.path.join(out, "sweep.txt"), "rb") == read(os.path.join(work, "resume_ref", "sweep.txt"), "rb"))

@@ -162,12 +162,18 @@ def main():
                       == read(os.path.join(work, "sweep-j2", f), "rb"))
             # The paper: submitted without waiting, then `hil merge` once the job has left the queue.
             out = os.path.join(work, "paper-slurm")
+            pr = subprocess.run(paper + ["--out", out, "--slurm", "--slurm-cpus", "1", "--slurm-print"],
+                                capture_output=True, text=True, timeout=300, env=cluster.env)
+            early = subprocess.run([hil, "merge", out], capture_output=True, text=True, timeout=300)
+            check("a merge before the job has run: exit 1, saying which runs have no result yet",
+                  pr.returncode == 0 and early.returncode == 1 and "have no result yet" in early.stderr
+                  and not os.path.exists(os.path.join(out, "table.txt")),
+                  f"rc {pr.returncode}/{early.returncode}: " + (pr.stderr + early.stderr)[-300:])
             p = subprocess.run(paper + ["--out", out, "--slurm", "--slurm-cpus", "1"],
                                capture_output=True, text=True, timeout=300, env=cluster.env)
             job = p.stderr.split("Slurm job ")[1].split(":")[0] if "Slurm job " in p.stderr else ""
             check("hil paper --slurm submits an array job and says how to merge",
                   p.returncode == 0 and job and "hil merge" in p.stderr, p.stderr[-400:])
-            early = subprocess.run([hil, "merge", out], capture_output=True, text=True, timeout=300)
             t0 = time.time()
             while job and time.time() - t0 < 600:
                 q = subprocess.run(["squeue", "-h", "-j", job], capture_output=True, text=True, env=cluster.env)
@@ -177,8 +183,6 @@ def main():
             m = subprocess.run([hil, "merge", out], capture_output=True, text=True, timeout=300)
             check("hil merge after the job: exit 0, the table printed", m.returncode == 0 and "Experiment (a)" in m.stdout,
                   m.stderr[-400:] + cluster.log_tail())
-            check("(a merge while tasks were still queued or running said which runs have no result)",
-                  early.returncode == 0 or "have no result yet" in early.stderr, early.stderr[-300:])
             for f in local["paper"]:
                 check(f"the Slurm paper's {f} equals the local -j 1 and -j 2 ones, bit for bit",
                       os.path.exists(os.path.join(out, f))

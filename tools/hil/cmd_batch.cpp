@@ -99,20 +99,13 @@ int print_merged(const tools::MergedBatch& m, const fs::path& dir, bool json) {
   return 0;
 }
 
-fs::path self_binary() {
-  std::error_code ec;
-  auto p = fs::read_symlink("/proc/self/exe", ec);
-  if (ec) throw std::runtime_error("cannot find this hil binary (/proc/self/exe): " + ec.message());
-  return p;
-}
-
 int submit_slurm(const tools::BatchContext& ctx, const fs::path& dir, const BatchExecOptions& o, bool json) {
   tools::SlurmJob job;
   const auto runs = ctx.runs().size();
   job.shards = o.slurm_shards > 0 ? std::min<std::size_t>(o.slurm_shards, runs) : std::min<std::size_t>(runs, 100);
   job.cpus_per_task = o.slurm_cpus;
   job.sbatch_options = o.slurm_options;
-  job.hil = self_binary();
+  job.hil = runtime::self_executable();
   job.job_name = "hil-" + dir.filename().string();
   const auto script = tools::write_slurm_job(dir, job);
   if (o.slurm_print) {

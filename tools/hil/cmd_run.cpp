@@ -101,7 +101,6 @@ void copy_inputs(const plant::Scenario& scenario, const fs::path& plant_cfg, con
 }
 
 // This program, to start `hil can-log` from.
-fs::path self_exe() { return fs::read_symlink("/proc/self/exe"); }
 
 // The scenario's process faults on the bench's clock, from a listener on the plant's bus: in
 // lockstep the simulated time of the plant's LockstepSync frames, in real time the wall clock
@@ -344,11 +343,11 @@ void add_run_command(CLI::App& app) {
       start("telemetry log", "lcm-logger", "liblcm-bin", {"-f", "--lcm-url=" + url, (dir / "telemetry.lcm").string()},
             dir / "lcm-logger.log", {});
       if (bridge::is_udp_bus_spec(o->can)) {
-        start("CAN log", self_exe().string(), "", {"can-log", "--can", o->can, "--dir", dir.string()},
+        start("CAN log", runtime::self_executable().string(), "", {"can-log", "--can", o->can, "--dir", dir.string()},
               dir / "candump.stderr", dir);
         if (!o->ecu_can.empty()) {  // the ECU's side of the gateway, in its own folder
           fs::create_directories(dir / "ecu_bus");
-          start("CAN log (ECU side)", self_exe().string(), "",
+          start("CAN log (ECU side)", runtime::self_executable().string(), "",
                 {"can-log", "--can", o->ecu_can, "--dir", (dir / "ecu_bus").string()}, dir / "candump-ecu.stderr", dir);
         }
       } else {

@@ -125,7 +125,7 @@ void add_soak_command(CLI::App& app) {
   add_bench_options(cmd, o->bench);
   cmd->callback([o] {
     const double duration_s = parse_duration_s(o->duration);
-    const fs::path self = fs::read_symlink("/proc/self/exe");
+    const fs::path self = runtime::self_executable();
     std::vector<std::string> argv = {self.string(),
                                      "run",
                                      "--can",

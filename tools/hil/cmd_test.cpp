@@ -77,7 +77,7 @@ tools::CaseRecording record_offline(const tools::TestCase& c, const Options& o, 
 tools::CaseRecording record_hil(const tools::TestCase& c, tools::TestMode mode, const Options& o, const fs::path& dir,
                                 std::string& error) {
   const auto ecu_cfg = ecu::load_ecu_config(o.ecu);
-  std::vector<std::string> argv = {fs::read_symlink("/proc/self/exe").string(),
+  std::vector<std::string> argv = {runtime::self_executable().string(),
                                    "run",
                                    "--can",
                                    o.can,

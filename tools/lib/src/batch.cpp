@@ -22,6 +22,7 @@
 #include "hil/bridge/records.hpp"
 #include "hil/runtime/clock.hpp"
 #include "hil/runtime/output.hpp"
+#include "hil/runtime/process.hpp"
 #include "hil/runtime/stop.hpp"
 #include "hil/runtime/toml_reader.hpp"
 #include "hil/tools/offline.hpp"
@@ -78,9 +79,7 @@ std::string file_bytes(const fs::path& p) {
 const std::string& build_id() {
   static const std::string id = [] {
     Hash h;
-    std::error_code ec;
-    const auto exe = fs::read_symlink("/proc/self/exe", ec);
-    h.add(ec ? std::string("unknown") : file_bytes(exe));
+    h.add(file_bytes(runtime::self_executable()));
     return h.hex();
   }();
   return id;
@@ -391,7 +390,6 @@ BatchContext::BatchContext(BatchSpec spec) : spec_(std::move(spec)) {
           run.scenario = s;
           run.row = r;
           run.point = p;
-          run.seed_index = k;
           run.seed = spec_.seed_first + k;
           run.overrides = point_overrides[p];
           run.keep_telemetry = spec_.report == BatchReport::Paper && k == 0;
@@ -432,6 +430,10 @@ void BatchContext::execute(const BatchRun& run, const fs::path& dir) const {
   if (run.keep_telemetry) sink = std::make_unique<bridge::LcmLogSink>((folder / "telemetry.lcm").string());
   const auto r = run_offline(plant_, ecu_config(run), scenario, row.controller, profile_, run.seed, sink.get());
   if (sink) sink->flush();
+  if (r.plant.stopped_by_signal) {
+    throw std::runtime_error("stopped by a signal at t = " + std::to_string(r.plant.simulated_s) +
+                             " s, before its end: no result committed");
+  }
   const auto m = compute_metrics(r.plant.series, r.plant.soil_edges, r.plant.target_edges, spec_.metrics);
   if (run.keep_telemetry) bridge::write_plant_records(folder / "plant.csv", r.plant.series);
   if (spec_.report == BatchReport::Paper) write_series(folder / kSeriesFile, r.plant.series);
@@ -482,7 +484,6 @@ std::optional<RunResult> BatchContext::result(const BatchRun& run, const fs::pat
   r.metrics = metrics_from_json(r.metrics_json);
   r.soil_edges = j.value("soil_edges", std::vector<double>{});
   r.target_edges = j.value("target_edges", std::vector<double>{});
-  r.seed = run.seed;
   r.cpu_s = j.value("cpu_s", 0.0);
   r.simulated_s = j.value("simulated_s", 0.0);
   r.failed_ticks = j.value("failed_ticks", std::int64_t{0});
@@ -583,9 +584,14 @@ class Progress {
 };
 
 // A forked run: the child runs and commits, or leaves its cause in error.txt and exits 1.
-[[noreturn]] void child_run(const BatchContext& ctx, const BatchRun& run, const fs::path& dir) {
+// It starts with SIGINT and SIGTERM blocked (run_pool forks so): their default action is restored
+// before they are unblocked, so the pool's SIGTERM ends the child, and a stop asked of the parent
+// can never reach the run's own stop flag (a run cut short there would commit a short result).
+[[noreturn]] void child_run(const BatchContext& ctx, const BatchRun& run, const fs::path& dir,
+                            const sigset_t& unblocked) {
   ::signal(SIGINT, SIG_DFL);
   ::signal(SIGTERM, SIG_DFL);
+  pthread_sigmask(SIG_SETMASK, &unblocked, nullptr);
   int code = 0;
   std::string cause;
   try {
@@ -644,12 +650,25 @@ PoolReport run_pool(const BatchContext& ctx, const fs::path& dir, std::span<cons
   bool stopping = false;
   progress.update(0, 0, 0, true);
   while ((next < todo.size() && !runtime::stop_requested()) || !active.empty()) {
-    while (!runtime::stop_requested() && next < todo.size() && active.size() < static_cast<std::size_t>(jobs)) {
+    while (next < todo.size() && active.size() < static_cast<std::size_t>(jobs)) {
+      // Blocked from the check to the fork: a stop arrives either before (no fork) or after it
+      // (delivered to the parent alone once unblocked, and the child gets the pool's SIGTERM).
+      sigset_t stops, before;
+      sigemptyset(&stops);
+      sigaddset(&stops, SIGINT);
+      sigaddset(&stops, SIGTERM);
+      pthread_sigmask(SIG_BLOCK, &stops, &before);
+      if (runtime::stop_requested()) {
+        pthread_sigmask(SIG_SETMASK, &before, nullptr);
+        break;
+      }
       const auto& run = ctx.runs()[todo[next]];
       std::fflush(nullptr);  // nothing buffered is written twice
       const pid_t pid = fork();
-      if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(errno));
-      if (pid == 0) child_run(ctx, run, dir);
+      if (pid == 0) child_run(ctx, run, dir, before);
+      const int fork_errno = errno;
+      pthread_sigmask(SIG_SETMASK, &before, nullptr);
+      if (pid < 0) throw std::runtime_error(std::string("fork: ") + std::strerror(fork_errno));
       active.emplace(pid, todo[next]);
       ++next;
     }

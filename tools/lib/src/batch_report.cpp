@@ -477,7 +477,6 @@ MergedBatch merge_batch(const BatchContext& ctx, const fs::path& dir) {
     if (st == BatchContext::State::Stale) ++out.stale;
   }
   if (!out.missing.empty()) return out;
-  out.runs = ctx.runs().size();
   if (ctx.spec().report == BatchReport::Paper) {
     merge_paper(ctx, dir, out);
   } else {

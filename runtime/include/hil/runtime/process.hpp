@@ -56,4 +56,8 @@ struct ProcessMemory {
 // executable); nullopt if there is none.
 [[nodiscard]] std::optional<std::filesystem::path> find_program(const std::string& program);
 
+// The running program's own file (/proc/self/exe): to start another instance of it, or to tell
+// one build from another. Throws std::runtime_error naming the cause if the kernel cannot say.
+[[nodiscard]] std::filesystem::path self_executable();
+
 }  // namespace hil::runtime

@@ -72,7 +72,6 @@ struct BatchRun {
   std::string id;         // stable: <scenario>.<row>[.g<point>].s<seed>
   std::size_t scenario = 0, row = 0, point = 0;
   std::uint64_t seed = 0;
-  std::uint64_t seed_index = 0;                           // seed - seed_first
   std::vector<std::pair<std::string, double>> overrides;  // the grid point
   bool keep_telemetry = false;  // Paper: each row's first seed keeps its series CSV and LCM log
 };
@@ -84,7 +83,6 @@ struct RunResult {
   Metrics metrics;             // the scalar metrics (edges are not kept)
   runtime::Json metrics_json;  // as metrics_json() wrote them
   std::vector<double> soil_edges, target_edges;
-  std::uint64_t seed = 0;
   double cpu_s = 0.0;  // not part of any merged table (it varies from run to run)
   double simulated_s = 0.0;
   std::int64_t failed_ticks = 0;

@@ -19,8 +19,7 @@ struct MergedBatch {
   std::size_t stale = 0;             // of them, with a stale one (BatchContext::State::Stale)
   std::string table;                 // the table (also written to table.txt / sweep.txt)
   runtime::Json summary;             // Paper: metrics.json's summary; Sweep: sweep.json
-  std::size_t runs = 0;
-  double cpu_s = 0.0;  // the runs' own CPU time (not in any output file: it varies)
+  double cpu_s = 0.0;                // the runs' own CPU time (not in any output file: it varies)
   double simulated_s = 0.0;
   std::int64_t failed_ticks = 0;
 };
