@@ -1,4 +1,5 @@
 add_subdirectory(lib)
+add_subdirectory(console)
 add_subdirectory(hil)
 add_subdirectory(bench)
 

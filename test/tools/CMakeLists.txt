@@ -80,3 +80,15 @@ add_test(NAME hil_set_get_on_udp
   COMMAND ${HIL_SOURCE_DIR}/test/netns_run.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_set_get.py
           $<TARGET_FILE:hil> $<TARGET_FILE:ecud>)
 set_tests_properties(hil_set_get_on_udp PROPERTIES LABELS hil-udp SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# The operator console in headless Chromium against a real-time run on the UDP bus (netns, root);
+# its screenshot stays in the build folder: artefacts/console/console.png.
+add_test(NAME console_in_chromium
+  COMMAND ${HIL_SOURCE_DIR}/test/netns_run.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_console.py
+          $<TARGET_FILE:hil> ${CMAKE_CURRENT_BINARY_DIR}/console_work ${CMAKE_BINARY_DIR}/artefacts/console)
+set_tests_properties(console_in_chromium PROPERTIES LABELS hil-udp SKIP_RETURN_CODE 77 TIMEOUT 400)
+
+add_executable(test_console_lib test_console_lib.cpp)
+target_compile_definitions(test_console_lib PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")
+target_link_libraries(test_console_lib PRIVATE hil_console GTest::gtest_main hil_warnings)
+gtest_discover_tests(test_console_lib PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

@@ -1,13 +1,14 @@
-add_executable(hil main.cpp cmd_plant.cpp cmd_params.cpp cmd_offline.cpp cmd_paper.cpp cmd_sweep.cpp cmd_smc.cpp cmd_run.cpp cmd_can.cpp cmd_report.cpp cmd_bench.cpp cmd_test.cpp cmd_soak.cpp cmd_fault.cpp cmd_batch.cpp cmd_set.cpp)
+add_executable(hil main.cpp cmd_plant.cpp cmd_params.cpp cmd_offline.cpp cmd_paper.cpp cmd_sweep.cpp cmd_smc.cpp cmd_run.cpp cmd_can.cpp cmd_report.cpp cmd_bench.cpp cmd_test.cpp cmd_soak.cpp cmd_fault.cpp cmd_batch.cpp cmd_set.cpp cmd_console.cpp)
 target_link_libraries(hil PRIVATE hil_tools CLI11::CLI11 hil_warnings)
-target_link_libraries(hil PRIVATE hil_can_bus)
+target_link_libraries(hil PRIVATE hil_can_bus hil_console)
 # `hil bench` counts allocations per control period (the counter interposes malloc: a relaxed
 # atomic increment per call, no measurable cost).
 target_link_libraries(hil PRIVATE hil_alloc_counter)
 # `hil run` starts the daemons from the build tree unless --plantd/--ecud say otherwise.
 target_compile_definitions(hil PRIVATE HIL_PLANTD_PATH="$<TARGET_FILE:plantd>" HIL_ECUD_PATH="$<TARGET_FILE:ecud>"
   HIL_GATEWAYD_PATH="$<TARGET_FILE:hil-gatewayd>"
-  HIL_PLOT_SCRIPT="${HIL_SOURCE_DIR}/tools/plots/plot_paper.py")
+  HIL_PLOT_SCRIPT="${HIL_SOURCE_DIR}/tools/plots/plot_paper.py"
+  HIL_CONSOLE_ASSETS="${HIL_CONSOLE_ASSETS}")
 add_dependencies(hil plantd ecud hil-gatewayd)
 # One translation unit for the subcommands: CLI11 is header-only and dominates the compile time
 # of each of them (a CI machine has two cores).

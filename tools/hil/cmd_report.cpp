@@ -1,6 +1,7 @@
 // `hil report RUN_FOLDER_OR_LOG`: the metrics of a recorded run from its LCM log (lcm-logger's in
 // a `hil run` folder, the offline mode's, or any capture of the HIL_* channels), with CSV for
 // PlotJuggler or a spreadsheet and the plots. The same metrics and table code as the offline mode.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -9,7 +10,9 @@
 
 #include "commands.hpp"
 #include "hil/bridge/records.hpp"
+#include "hil/console/operator_log.hpp"
 #include "hil/runtime/json.hpp"
+#include "hil/runtime/output.hpp"
 #include "hil/runtime/process.hpp"
 #include "hil/tools/metrics.hpp"
 #include "hil/tools/report.hpp"
@@ -51,10 +54,36 @@ void add_report_command(CLI::App& app) {
     bridge::write_ecu_records(out / "ecu_state.csv", log.ecu);
     const auto json = tools::metrics_json(m, log.controller.empty() ? label : log.controller, log.scenario);
     runtime::write_json_file(out / "metrics.json", json);
+    // What operators did during the run (hil console, hil set), in order: also operator_actions.csv.
+    const auto actions = console::operator_actions(log.events);
+    {
+      std::string csv = "t_s,value,action\n";
+      for (const auto& a : actions) {
+        std::string text = a.text;
+        for (char& ch : text) ch = ch == '"' ? '\'' : ch;
+        char num[64];
+        std::snprintf(num, sizeof num, "%.17g,%.17g,", a.t_s, a.value);
+        csv += num + ("\"" + text + "\"\n");
+      }
+      runtime::write_text_file(out / "operator_actions.csv", csv);
+    }
     if (o->json) {
-      std::printf("%s\n", json.dump().c_str());
+      auto j = json;
+      j["operator_actions"] = runtime::Json::array();
+      for (const auto& a : actions) {
+        j["operator_actions"].push_back(runtime::Json{{"t_s", a.t_s}, {"value", a.value}, {"text", a.text}});
+      }
+      std::printf("%s\n", j.dump().c_str());
     } else {
       tools::print_metrics_table(stdout, {{label + " (" + log.scenario + ")", m}});
+      std::printf("\nOperator actions: %s\n", actions.empty() ? "none" : std::to_string(actions.size()).c_str());
+      for (const auto& a : actions) {
+        if (std::isfinite(a.t_s)) {
+          std::printf("  t = %8.3f s  %s\n", a.t_s, a.text.c_str());
+        } else {
+          std::printf("  t =        ? s  %s\n", a.text.c_str());
+        }
+      }
     }
     bool plots_ok = true;
     if (o->plots) {

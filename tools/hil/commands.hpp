@@ -59,5 +59,6 @@ void add_fault_command(CLI::App& app);
 void add_batch_commands(CLI::App& app);
 void add_merge_command(CLI::App& app);
 void add_set_get_commands(CLI::App& app);
+void add_console_command(CLI::App& app);
 
 }  // namespace hil::cli

@@ -60,6 +60,7 @@ int main(int argc, char** argv) {
     hil::cli::add_batch_commands(app);
     hil::cli::add_merge_command(app);
     hil::cli::add_set_get_commands(app);
+    hil::cli::add_console_command(app);
     try {
       app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

@@ -1,0 +1,775 @@
+#include "hil/console/console.hpp"
+
+#include <civetweb.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include <lcm/lcm-cpp.hpp>
+#include <sys/random.h>
+
+#include "hil/bridge/controllers.hpp"
+#include "hil/bridge/telemetry.hpp"
+#include "hil/console/live_fault.hpp"
+#include "hil/console/operator_log.hpp"
+#include "hil/console/param_client.hpp"
+#include "hil/ecu/params.hpp"
+#include "hil/runtime/json.hpp"
+#include "hil/runtime/process.hpp"
+#include "hil/runtime/stop.hpp"
+#include "hil/runtime/toml_reader.hpp"
+
+namespace hil::console {
+
+namespace fs = std::filesystem;
+using runtime::Json;
+
+namespace {
+
+constexpr const char* kEcuStates[] = {"Init", "Run", "Safe"};
+constexpr const char* kFaultFlagBits[] = {"SensorTimeout", "CrcError",    "CounterError",    "Watchdog",
+                                          "SensorInvalid", "TaskOverrun", "OutputSaturated", "SignalOutOfRange"};
+constexpr std::size_t kMaxMessageBytes = std::size_t{64} * 1024;  // a request is a few hundred bytes
+
+std::string random_token() {
+  std::array<unsigned char, 16> b{};
+  std::size_t got = 0;
+  while (got < b.size()) {
+    const ssize_t n = getrandom(b.data() + got, b.size() - got, 0);
+    if (n <= 0) throw std::runtime_error("getrandom failed: no session token");
+    got += static_cast<std::size_t>(n);
+  }
+  std::string s;
+  char h[3];
+  for (const auto c : b) {
+    std::snprintf(h, sizeof h, "%02x", c);
+    s += h;
+  }
+  return s;
+}
+
+bool same_token(const std::string& a, const std::string& b) {  // constant time in the content
+  if (a.size() != b.size()) return false;
+  unsigned char d = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) d = static_cast<unsigned char>(d | (a[i] ^ b[i]));
+  return d == 0;
+}
+
+std::string timestamp() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  (void)localtime_r(&now, &tm);
+  char b[32];
+  (void)std::strftime(b, sizeof b, "%Y%m%d-%H%M%S", &tm);
+  return b;
+}
+
+struct Series {
+  std::vector<double> t, slip, target, depth, stroke, pressure, draft, valve;
+  [[nodiscard]] std::array<std::vector<double>*, 8> all() {
+    return {&t, &slip, &target, &depth, &stroke, &pressure, &draft, &valve};
+  }
+  void clear() {
+    for (auto* v : all()) v->clear();
+  }
+  void append(Series& more) {
+    const auto a = all(), b = more.all();
+    for (std::size_t i = 0; i < a.size(); ++i) a[i]->insert(a[i]->end(), b[i]->begin(), b[i]->end());
+  }
+  void drop_front(std::size_t n) {
+    for (auto* v : all()) v->erase(v->begin(), v->begin() + static_cast<std::ptrdiff_t>(std::min(n, v->size())));
+  }
+};
+
+constexpr std::size_t kHistorySamples = 60000;  // 10 min at 100 Hz, what a page keeps too
+constexpr std::size_t kHistoryActions = 1000;
+
+Json timing_json(const hil_lcm::rt_stats_t& r) {
+  return Json{{"overruns", r.overruns},
+              {"latency_us_max", r.latency_us_max},
+              {"execution_us_max", r.execution_us_max},
+              {"cvode_steps", r.cvode_steps},
+              {"cvode_rhs_evals", r.cvode_rhs_evals},
+              {"cvode_jacobian_evals", r.cvode_jacobian_evals}};
+}
+
+}  // namespace
+
+struct Console::Impl {
+  ConsoleOptions o;
+  std::string token;
+  mg_context* ctx = nullptr;
+  int port = 0;
+  bool replay = false;
+  std::vector<std::string> scenarios;
+  std::vector<CatalogueFault> faults;
+
+  // Telemetry, as it arrives (the feed thread) and as it is sent (the publisher thread).
+  std::mutex state_mu;
+  Series pending;
+  bool reset = false;
+  double last_t = -1.0;
+  float ecu_target = NAN;
+  std::optional<hil_lcm::ecu_state_t> ecu;
+  std::optional<hil_lcm::plant_state_t> plant;
+  std::optional<hil_lcm::rt_stats_t> rt_plant, rt_ecu;
+  std::uint64_t messages = 0;
+  std::uint64_t ecu_missing = 0;  // ECU records that never reached the console (gaps in their period count)
+  std::int64_t last_period = -1;
+  double replay_position = 0.0;
+  bool replay_done = false;
+
+  // The page connections, and what a page that connects is sent first (under clients_mu).
+  std::mutex clients_mu;
+  std::set<mg_connection*> clients;
+  Series history;
+  std::vector<std::string> action_history;
+
+  // ParamSet (its own lock: a request waits up to the timeout, runs and faults need not).
+  std::mutex params_mu;
+  std::unique_ptr<ParamClient> params;
+  // The bench: the operator log, a run the console started.
+  std::mutex bench_mu;
+  std::unique_ptr<OperatorLog> log;
+  std::optional<runtime::ChildProcess> child;
+  fs::path run_folder;  // of the started run, or --run
+  std::string run_scenario, run_controller;
+
+  std::thread feed, publisher;
+  std::atomic<bool> stop{false};
+
+  // ---- sending ----
+  static void send_to(mg_connection* c, const std::string& text) {
+    mg_lock_connection(c);
+    (void)mg_websocket_write(c, MG_WEBSOCKET_OPCODE_TEXT, text.data(), text.size());
+    mg_unlock_connection(c);
+  }
+  void broadcast(const std::string& text) {
+    std::lock_guard<std::mutex> lk(clients_mu);
+    for (auto* c : clients) send_to(c, text);
+  }
+  void broadcast_action(const std::string& text) {
+    std::lock_guard<std::mutex> lk(clients_mu);
+    for (auto* c : clients) send_to(c, text);
+    action_history.push_back(text);
+    if (action_history.size() > kHistoryActions) action_history.erase(action_history.begin());
+  }
+
+  // ---- telemetry ----
+  void on_plant(const hil_lcm::plant_state_t& m) {
+    std::lock_guard<std::mutex> lk(state_mu);
+    ++messages;
+    if (m.t_s < last_t - 1e-9) {  // a new run
+      pending.clear();
+      reset = true;
+      last_period = -1;
+      ecu_missing = 0;
+    }
+    last_t = m.t_s;
+    pending.t.push_back(m.t_s);
+    pending.slip.push_back(m.slip);
+    pending.target.push_back(std::isnan(ecu_target) ? m.target_slip : static_cast<double>(ecu_target));
+    pending.depth.push_back(m.depth_m);
+    pending.stroke.push_back(m.stroke_m);
+    pending.pressure.push_back(m.pressure_Pa);
+    pending.draft.push_back(m.draft_N);
+    pending.valve.push_back(m.valve_V);
+    plant = m;
+  }
+  void on_ecu(const hil_lcm::ecu_state_t& m) {
+    std::lock_guard<std::mutex> lk(state_mu);
+    ++messages;
+    if (last_period >= 0 && m.period > last_period + 1) {
+      ecu_missing += static_cast<std::uint64_t>(m.period - last_period - 1);
+    }
+    last_period = m.period;
+    ecu_target = m.target_slip;
+    ecu = m;
+  }
+  void on_rt(const hil_lcm::rt_stats_t& m) {
+    std::lock_guard<std::mutex> lk(state_mu);
+    ++messages;
+    (m.source == 0 ? rt_plant : rt_ecu) = m;
+  }
+  void on_event(const hil_lcm::run_event_t& m) {
+    {
+      std::lock_guard<std::mutex> lk(state_mu);
+      ++messages;
+    }
+    if (m.kind == hil_lcm::run_event_t::OPERATOR_ACTION && replay) {  // a recorded action, replayed
+      broadcast_action(Json{{"type", "action"}, {"t_s", m.t_s}, {"text", m.text}, {"recorded", true}}.dump());
+    }
+  }
+
+  void dispatch(const std::string& channel, const void* data, int len) {
+    if (channel == bridge::kChannelPlant) {
+      hil_lcm::plant_state_t m{};
+      if (m.decode(data, 0, len) >= 0) on_plant(m);
+    } else if (channel == bridge::kChannelEcu) {
+      hil_lcm::ecu_state_t m{};
+      if (m.decode(data, 0, len) >= 0) on_ecu(m);
+    } else if (channel == bridge::kChannelRtPlant || channel == bridge::kChannelRtEcu) {
+      hil_lcm::rt_stats_t m{};
+      if (m.decode(data, 0, len) >= 0) on_rt(m);
+    } else if (channel == bridge::kChannelEvents) {
+      hil_lcm::run_event_t m{};
+      if (m.decode(data, 0, len) >= 0) on_event(m);
+    }
+  }
+
+  void live_feed(lcm::LCM& lcm) {
+    struct Handler {
+      Impl* self;
+      void on(const lcm::ReceiveBuffer* rb, const std::string& channel) {
+        self->dispatch(channel, rb->data, static_cast<int>(rb->data_size));
+      }
+    } h{this};
+    lcm.subscribe("HIL_.*", &Handler::on, &h);
+    while (!stop) (void)lcm.handleTimeout(100);
+  }
+
+  void replay_feed(const fs::path& file) {
+    lcm::LogFile logf(file.string(), "r");
+    const auto t0 = std::chrono::steady_clock::now();
+    double first_t = NAN;
+    while (!stop) {
+      const lcm::LogEvent* ev = logf.readNextEvent();
+      if (ev == nullptr) break;
+      if (ev->channel == bridge::kChannelPlant) {  // paced by the simulated time of the plant's records
+        hil_lcm::plant_state_t m{};
+        if (m.decode(ev->data, 0, static_cast<int>(ev->datalen)) >= 0) {
+          if (std::isnan(first_t)) first_t = m.t_s;
+          const auto due = t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                    std::chrono::duration<double>((m.t_s - first_t) / o.speed));
+          while (!stop && std::chrono::steady_clock::now() < due) {
+            std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(
+                due - std::chrono::steady_clock::now(), std::chrono::milliseconds(50)));
+          }
+          {
+            std::lock_guard<std::mutex> lk(state_mu);
+            replay_position = m.t_s;
+          }
+        }
+      }
+      dispatch(ev->channel, ev->data, static_cast<int>(ev->datalen));
+    }
+    std::lock_guard<std::mutex> lk(state_mu);
+    replay_done = true;
+  }
+
+  // ---- what the page is sent ----
+  static std::string data_json(const Series& s) {
+    return Json{{"type", "data"},         {"t", s.t},         {"slip", s.slip},
+                {"target", s.target},     {"depth", s.depth}, {"stroke", s.stroke},
+                {"pressure", s.pressure}, {"draft", s.draft}, {"valve", s.valve}}
+        .dump();
+  }
+
+  // The samples since the last call to every page, kept in the history a page that connects later
+  // is sent first (the clients' lock held throughout: a page gets each sample once, in order).
+  void publish_data() {
+    std::lock_guard<std::mutex> lk(clients_mu);
+    Series s;
+    bool was_reset = false;
+    {
+      std::lock_guard<std::mutex> sl(state_mu);
+      std::swap(s, pending);
+      was_reset = reset;
+      reset = false;
+    }
+    if (was_reset) {
+      history.clear();
+      for (auto* c : clients) send_to(c, R"({"type":"reset"})");
+    }
+    if (s.t.empty()) return;
+    const auto text = data_json(s);
+    for (auto* c : clients) send_to(c, text);
+    history.append(s);
+    if (history.t.size() > kHistorySamples + kHistorySamples / 8) {
+      history.drop_front(history.t.size() - kHistorySamples);
+    }
+  }
+
+  Json run_json() {
+    std::lock_guard<std::mutex> lk(bench_mu);
+    const bool running = child && child->running();
+    return Json{{"running", running},
+                {"folder", run_folder.string()},
+                {"scenario", run_scenario},
+                {"controller", run_controller}};
+  }
+
+  std::string status_message() {
+    Json j{{"type", "status"}};
+    {
+      std::lock_guard<std::mutex> lk(state_mu);
+      j["t"] = last_t;
+      if (ecu) {
+        Json flags = Json::array();
+        for (int b = 0; b < 8; ++b) {
+          if ((static_cast<unsigned>(ecu->fault_flags) >> b & 1U) != 0) flags.push_back(kFaultFlagBits[b]);
+        }
+        const auto& names = bridge::controller_names();
+        j["ecu"] =
+            Json{{"state", ecu->state >= 0 && ecu->state < 3 ? kEcuStates[ecu->state] : "?"},
+                 {"controller", ecu->controller_id >= 0 && static_cast<std::size_t>(ecu->controller_id) < names.size()
+                                    ? names[static_cast<std::size_t>(ecu->controller_id)]
+                                    : std::string("?")},
+                 {"enabled", ecu->enabled != 0},
+                 {"fault_flags", flags},
+                 {"periods_in_safe", ecu->periods_in_safe},
+                 {"sensor_frames_rejected", ecu->sensor_frames_rejected},
+                 {"host_commands", ecu->host_commands}};
+      }
+      if (plant) {
+        j["plant"] = Json{{"valve_forced_neutral", plant->valve_forced_neutral != 0},
+                          {"front_wheels_unloaded", plant->front_wheels_unloaded != 0},
+                          {"integrator_fault", plant->integrator_fault != 0}};
+      }
+      Json timing = Json::object();
+      if (rt_plant) timing["plant"] = timing_json(*rt_plant);
+      if (rt_ecu) timing["ecu"] = timing_json(*rt_ecu);
+      j["timing"] = timing;
+      j["losses"] =
+          Json{{"telemetry_dropped",
+                (rt_plant ? rt_plant->telemetry_dropped : 0) + (rt_ecu ? rt_ecu->telemetry_dropped : 0)},
+               {"ecu_records_missing", ecu_missing},
+               {"unanswered_periods", rt_plant ? rt_plant->unanswered_periods : 0},
+               {"skipped_ticks", (rt_plant ? rt_plant->skipped_ticks : 0) + (rt_ecu ? rt_ecu->skipped_ticks : 0)},
+               {"messages", messages}};
+      if (replay) j["replay"] = Json{{"position_s", replay_position}, {"speed", o.speed}, {"done", replay_done}};
+    }
+    j["run"] = run_json();
+    return j.dump();
+  }
+
+  std::string hello_message() {
+    Json plist = Json::array();
+    for (const auto& p : ecu::ecu_params()) {
+      plist.push_back(Json{{"name", p.name},
+                           {"unit", p.unit},
+                           {"min", p.min},
+                           {"max", p.max},
+                           {"description", p.description},
+                           {"id", static_cast<int>(p.id)}});
+    }
+    Json fl = Json::array();
+    for (const auto& f : faults) fl.push_back(Json{{"name", f.name}, {"description", f.description}});
+    return Json{{"type", "hello"},
+                {"mode", replay ? "replay" : "live"},
+                {"write", o.write && !replay},
+                {"source", replay ? o.replay.string() : o.lcm_url},
+                {"params", plist},
+                {"controllers", bridge::controller_names()},
+                {"scenarios", scenarios},
+                {"faults", fl},
+                {"run", run_json()}}
+        .dump();
+  }
+
+  void publish_loop() {
+    auto next_status = std::chrono::steady_clock::now();
+    while (!stop) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      publish_data();
+      if (std::chrono::steady_clock::now() >= next_status) {
+        next_status += std::chrono::milliseconds(200);
+        broadcast(status_message());
+        reap_child();
+      }
+    }
+  }
+
+  // ---- operator actions ----
+  double bench_time() {
+    std::lock_guard<std::mutex> lk(state_mu);
+    return std::max(0.0, last_t);
+  }
+  void action(const std::string& text, double value) {
+    const double t = bench_time();
+    bool logged = false;
+    {
+      std::lock_guard<std::mutex> lk(bench_mu);
+      if (log) logged = log->record(t, text, value);
+    }
+    std::fprintf(stderr, "console: t = %.3f s: %s%s\n", t, text.c_str(), logged ? "" : " (not in the telemetry)");
+    broadcast_action(Json{{"type", "action"}, {"t_s", t}, {"text", text}}.dump());
+  }
+
+  void reap_child() {
+    std::optional<int> ended;
+    {
+      std::lock_guard<std::mutex> lk(bench_mu);
+      if (child) {
+        ended = child->poll();
+        if (ended) child.reset();
+      }
+    }
+    if (ended) action("run ended: hil run exit " + std::to_string(*ended) + " (" + run_folder.string() + ")", *ended);
+  }
+
+  Json reply(const Json& req, bool ok, const std::string& text) {
+    Json r{{"type", "reply"}, {"ok", ok}, {"text", text}};
+    if (req.is_object() && req.contains("req")) r["req"] = req["req"];
+    return r;
+  }
+
+  // Why a write request is not allowed, or empty.
+  std::string write_refusal(const Json& req) {
+    if (replay) return "a replay: there is no bench to control";
+    if (!o.write) return "this console is read-only (start it with --write)";
+    const auto it = req.find("token");
+    if (it == req.end() || !it->is_string() || !same_token(it->get<std::string>(), token)) {
+      return "the session token is missing or wrong (open the URL the console printed)";
+    }
+    return {};
+  }
+
+  static std::string str(const Json& req, const char* key) {
+    const auto it = req.find(key);
+    if (it == req.end() || !it->is_string()) {
+      throw std::invalid_argument(std::string("\"") + key + "\" (a string) missing");
+    }
+    return it->get<std::string>();
+  }
+
+  Json handle_param(const Json& req, bool write) {
+    const auto& p = param_named(str(req, "name"));
+    float value = 0.0f;
+    if (write) {
+      const auto it = req.find("value");
+      if (it == req.end() || !it->is_number()) throw std::invalid_argument("\"value\" (a number) missing");
+      const double v = it->get<double>();
+      if (!std::isfinite(v)) throw std::invalid_argument("\"value\" is not finite");
+      value = static_cast<float>(v);
+    }
+    std::optional<bridge::db::ParamAck> ack;
+    std::string bus;
+    {
+      std::lock_guard<std::mutex> lk(params_mu);
+      if (!params) params = std::make_unique<ParamClient>(o.ecu_can.empty() ? o.can : o.ecu_can, o.param_timeout_s);
+      ack = params->request(p, write, value);
+      bus = params->bus();
+    }
+    char what[160];
+    std::snprintf(what, sizeof what, "%s %s=%.7g", write ? "set" : "get", p.name, static_cast<double>(value));
+    if (!write) std::snprintf(what, sizeof what, "get %s", p.name);
+    if (!ack) {
+      const std::string t = std::string(what) + ": no answer from an ECU on " + bus + " (is ecud running there?)";
+      if (write) action(t, NAN);
+      auto r = reply(req, false, t);
+      r["name"] = p.name;
+      r["reason"] = "no answer from the ECU";
+      return r;
+    }
+    const bool ok = ack->param_status == bridge::db::ParamStatus::kAccepted;
+    char val[64];
+    std::snprintf(val, sizeof val, "%.7g %s", static_cast<double>(ack->param_value), p.unit);
+    const std::string t =
+        std::string(what) + ": " + (ok ? std::string("accepted (") + val + ")" : "refused: " + refusal_text(p, *ack));
+    if (write) action(t, ack->param_value);
+    auto r = reply(req, ok, t);
+    r["name"] = p.name;
+    r["value"] = ack->param_value;
+    r["unit"] = p.unit;
+    if (!ok) r["reason"] = refusal_text(p, *ack);
+    return r;
+  }
+
+  Json handle_start(const Json& req) {
+    const auto scenario = str(req, "scenario");
+    if (std::find(scenarios.begin(), scenarios.end(), scenario) == scenarios.end()) {
+      return reply(req, false, "no scenario \"" + scenario + "\" in " + o.scenarios.string());
+    }
+    const auto controller = req.contains("controller") ? str(req, "controller") : std::string("smc");
+    const auto& names = bridge::controller_names();
+    if (std::find(names.begin(), names.end(), controller) == names.end()) {
+      return reply(req, false, "no controller \"" + controller + "\"");
+    }
+    double duration = 0.0;
+    if (const auto it = req.find("duration_s"); it != req.end() && !it->is_null()) {
+      if (!it->is_number() || !(it->get<double>() > 0.0) || it->get<double>() > 86400.0) {
+        return reply(req, false, "duration_s: a number of seconds in (0, 86400]");
+      }
+      duration = it->get<double>();
+    }
+    fs::path folder;
+    {
+      std::lock_guard<std::mutex> lk(bench_mu);
+      if (child && child->running()) return reply(req, false, "a run is going on: stop it first");
+      folder = o.out / (fs::path(scenario).stem().string() + "-" + controller + "-" + timestamp());
+      std::vector<std::string> argv = {
+          o.hil.string(), "run",      "--can", o.can,           "--scenario", (o.scenarios / scenario).string(),
+          "--controller", controller, "--out", folder.string(), "--lcm-url",  o.lcm_url};
+      if (!o.ecu_can.empty()) argv.insert(argv.end(), {"--ecu-can", o.ecu_can});
+      if (duration > 0) argv.insert(argv.end(), {"--duration", std::to_string(duration)});
+      fs::create_directories(o.out);
+      runtime::SpawnOptions so;
+      so.stderr_path = o.out / (folder.filename().string() + ".log");  // hil run's output, both streams
+      so.stdout_to_stderr = true;
+      child = runtime::ChildProcess::spawn(argv, so);
+      run_folder = folder;
+      run_scenario = scenario;
+      run_controller = controller;
+    }
+    {
+      std::lock_guard<std::mutex> lk(state_mu);
+      ecu_target = NAN;
+    }
+    action("start " + scenario + " with " + controller + " (run folder " + folder.string() + ")", NAN);
+    return reply(req, true, "started: " + folder.string());
+  }
+
+  Json handle_stop(const Json& req) {
+    {
+      std::lock_guard<std::mutex> lk(bench_mu);
+      if (!child || !child->running()) return reply(req, false, "no run started from this console is going on");
+      child->signal(SIGINT);
+    }
+    action("stop the run (" + run_folder.string() + ")", NAN);
+    return reply(req, true, "stopping " + run_folder.string());
+  }
+
+  Json handle_fault(const Json& req) {
+    const auto name = str(req, "name");
+    const auto it = std::find_if(faults.begin(), faults.end(), [&](const auto& f) { return f.name == name; });
+    if (it == faults.end()) return reply(req, false, "no fault \"" + name + "\" in the catalogue " + o.faults.string());
+    fs::path folder;
+    {
+      std::lock_guard<std::mutex> lk(bench_mu);
+      folder = run_folder;
+    }
+    if (folder.empty()) return reply(req, false, "no run to inject into (start one, or give --run FOLDER)");
+    const auto a = send_live_fault(folder, it->table, 2.0);
+    action("fault " + name + ": " + a.text, a.code);
+    return reply(req, a.code == 0, a.text);
+  }
+
+  Json handle(const std::string& text) {
+    Json req;
+    try {
+      req = Json::parse(text);
+    } catch (const std::exception&) {
+      return Json{{"type", "error"}, {"text", "not JSON: a request is an object with \"op\" (docs/console.md)"}};
+    }
+    if (!req.is_object() || !req.contains("op") || !req["op"].is_string()) {
+      return Json{{"type", "error"}, {"text", "a request is an object with \"op\" (a string)"}};
+    }
+    const auto op = req["op"].get<std::string>();
+    try {
+      if (op == "get") return handle_param(req, false);
+      if (op != "set" && op != "start" && op != "stop" && op != "fault") {
+        return Json{{"type", "error"}, {"text", "unknown op \"" + op + "\" (set, get, start, stop, fault)"}};
+      }
+      if (const auto why = write_refusal(req); !why.empty()) return reply(req, false, why);
+      if (op == "set") return handle_param(req, true);
+      if (op == "start") return handle_start(req);
+      if (op == "stop") return handle_stop(req);
+      return handle_fault(req);
+    } catch (const std::exception& e) {  // a bad field, an unknown name, a bus that cannot open
+      return reply(req, false, e.what());
+    }
+  }
+
+  // ---- civetweb callbacks ----
+  static int on_http(mg_connection* c, void* cb) {
+    auto* self = static_cast<Impl*>(cb);
+    const auto* ri = mg_get_request_info(c);
+    const std::string method = ri->request_method != nullptr ? ri->request_method : "";
+    const std::string uri = ri->local_uri != nullptr ? ri->local_uri : "/";
+    if (method != "GET" && method != "HEAD") {
+      mg_send_http_error(c, 405, "%s", "only GET");
+      return 405;
+    }
+    static const std::map<std::string, std::pair<std::string, std::string>> files = {
+        {"/", {"index.html", "text/html; charset=utf-8"}},
+        {"/index.html", {"index.html", "text/html; charset=utf-8"}},
+        {"/console.js", {"console.js", "text/javascript; charset=utf-8"}},
+        {"/console.css", {"console.css", "text/css; charset=utf-8"}},
+        {"/dygraph.js", {"dygraph.js", "text/javascript; charset=utf-8"}},
+        {"/dygraph.css", {"dygraph.css", "text/css; charset=utf-8"}}};
+    const auto it = files.find(uri);
+    if (it == files.end()) {
+      mg_send_http_error(c, 404, "%s", "no such page");
+      return 404;
+    }
+    std::ifstream in(self->o.assets / it->second.first, std::ios::binary);
+    if (!in) {
+      mg_send_http_error(c, 500, "the console's file %s is missing", it->second.first.c_str());
+      return 500;
+    }
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    const std::string body = ss.str();
+    mg_response_header_start(c, 200);
+    mg_response_header_add(c, "Content-Type", it->second.second.c_str(), -1);
+    mg_response_header_add(c, "Content-Length", std::to_string(body.size()).c_str(), -1);
+    mg_response_header_add(c, "Cache-Control", "no-store", -1);
+    mg_response_header_add(c, "X-Content-Type-Options", "nosniff", -1);
+    mg_response_header_add(c, "X-Frame-Options", "DENY", -1);
+    mg_response_header_add(
+        c, "Content-Security-Policy",
+        "default-src 'self'; connect-src 'self'; img-src 'self' data: blob:; style-src 'self' 'unsafe-inline'; "
+        "frame-ancestors 'none'",
+        -1);
+    mg_response_header_send(c);
+    if (method == "GET") mg_write(c, body.data(), body.size());
+    return 200;
+  }
+
+  static int on_ws_connect(const mg_connection* c, void* /*cb*/) {
+    const char* origin = mg_get_header(c, "Origin");
+    const char* host = mg_get_header(c, "Host");
+    if (origin != nullptr && (host == nullptr || std::string(origin) != std::string("http://") + host)) {
+      std::fprintf(stderr, "console: refused a WebSocket from origin %s (not http://%s)\n", origin,
+                   host != nullptr ? host : "?");
+      return 1;  // refused (civetweb answers 403... or closes)
+    }
+    return 0;
+  }
+  static void on_ws_ready(mg_connection* c, void* cb) {
+    auto* self = static_cast<Impl*>(cb);
+    const auto hello = self->hello_message();  // (takes bench_mu: before clients_mu)
+    std::lock_guard<std::mutex> lk(self->clients_mu);
+    send_to(c, hello);
+    if (!self->history.t.empty()) send_to(c, data_json(self->history));
+    for (const auto& a : self->action_history) send_to(c, a);
+    self->clients.insert(c);
+  }
+  static int on_ws_data(mg_connection* c, int flags, char* data, std::size_t len, void* cb) {
+    auto* self = static_cast<Impl*>(cb);
+    const int opcode = flags & 0x0F;
+    if (opcode == MG_WEBSOCKET_OPCODE_CONNECTION_CLOSE) return 0;
+    if (opcode == MG_WEBSOCKET_OPCODE_PING || opcode == MG_WEBSOCKET_OPCODE_PONG) return 1;
+    if (opcode != MG_WEBSOCKET_OPCODE_TEXT) {
+      send_to(c, Json{{"type", "error"}, {"text", "only text messages (JSON)"}}.dump());
+      return 1;
+    }
+    if (len > kMaxMessageBytes) {
+      send_to(c, Json{{"type", "error"}, {"text", "message too long"}}.dump());
+      return 1;
+    }
+    send_to(c, self->handle(std::string(data, len)).dump(-1, ' ', false, Json::error_handler_t::replace));
+    return 1;
+  }
+  static void on_ws_close(const mg_connection* c, void* cb) {
+    auto* self = static_cast<Impl*>(cb);
+    std::lock_guard<std::mutex> lk(self->clients_mu);
+    self->clients.erase(const_cast<mg_connection*>(c));  // NOLINT(cppcoreguidelines-pro-type-const-cast)
+  }
+  static int on_log(const mg_connection* /*c*/, const char* message) {
+    std::fprintf(stderr, "console: http: %s\n", message);
+    return 1;
+  }
+};
+
+Console::Console(ConsoleOptions options) : impl_(std::make_unique<Impl>()) {
+  auto& s = *impl_;
+  s.o = std::move(options);
+  s.replay = !s.o.replay.empty();
+  if (s.replay) {
+    if (fs::is_directory(s.o.replay)) s.o.replay /= "telemetry.lcm";
+    if (!fs::is_regular_file(s.o.replay)) throw std::runtime_error(s.o.replay.string() + ": no such LCM log to replay");
+    if (!(s.o.speed > 0.0) || s.o.speed > 1000.0) throw std::runtime_error("--speed: a factor in (0, 1000]");
+  }
+  for (const auto& f : {"index.html", "console.js", "console.css", "dygraph.js", "dygraph.css"}) {
+    if (!fs::is_regular_file(s.o.assets / f)) {
+      throw std::runtime_error("the console's page is incomplete: " + (s.o.assets / f).string() +
+                               " missing (rebuild: cmake --build build)");
+    }
+  }
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(s.o.scenarios, ec)) {
+    if (e.path().extension() == ".toml") s.scenarios.push_back(e.path().filename().string());
+  }
+  std::sort(s.scenarios.begin(), s.scenarios.end());
+  s.faults = fault_catalogue(s.o.faults);
+  if (!s.o.run.empty()) s.run_folder = s.o.run;
+  if (s.o.write && !s.replay) s.token = random_token();
+  if (!s.replay) s.log = std::make_unique<OperatorLog>(s.o.lcm_url);
+
+  mg_init_library(MG_FEATURES_WEBSOCKET);
+  const std::string ports = s.o.bind + ":" + std::to_string(s.o.port);
+  const char* mg_options[] = {"listening_ports",      ports.c_str(), "num_threads", "16",
+                              "websocket_timeout_ms", "3600000",     nullptr};
+  mg_callbacks cb{};
+  cb.log_message = &Impl::on_log;
+  s.ctx = mg_start(&cb, &s, mg_options);
+  if (s.ctx == nullptr) {
+    throw std::runtime_error("cannot serve on " + ports + " (the port taken, or no such address?)");
+  }
+  std::array<mg_server_port, 4> sp{};
+  if (mg_get_server_ports(s.ctx, static_cast<int>(sp.size()), sp.data()) > 0) s.port = sp[0].port;
+  mg_set_request_handler(s.ctx, "/", &Impl::on_http, &s);
+  mg_set_websocket_handler(s.ctx, "/ws", &Impl::on_ws_connect, &Impl::on_ws_ready, &Impl::on_ws_data,
+                           &Impl::on_ws_close, &s);
+}
+
+Console::~Console() {
+  auto& s = *impl_;
+  s.stop = true;
+  if (s.feed.joinable()) s.feed.join();
+  if (s.publisher.joinable()) s.publisher.join();
+  if (s.ctx != nullptr) mg_stop(s.ctx);
+}
+
+std::string Console::url() const {
+  const auto& s = *impl_;
+  std::string u =
+      "http://" + (s.o.bind == "0.0.0.0" ? std::string("127.0.0.1") : s.o.bind) + ":" + std::to_string(s.port) + "/";
+  if (!s.token.empty()) u += "?token=" + s.token;
+  return u;
+}
+
+void Console::run() {
+  auto& s = *impl_;
+  std::unique_ptr<lcm::LCM> lcm;
+  if (!s.replay) {
+    lcm = std::make_unique<lcm::LCM>(s.o.lcm_url);
+    if (!lcm->good()) {
+      throw std::runtime_error("LCM could not start on " + s.o.lcm_url +
+                               " (UDP multicast needs a multicast route: docs/telemetry.md)");
+    }
+  }
+  s.feed = std::thread([&s, &lcm] {
+    try {
+      if (lcm) {
+        s.live_feed(*lcm);
+      } else {
+        s.replay_feed(s.o.replay);
+      }
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "console: the telemetry feed stopped: %s\n", e.what());
+    }
+  });
+  s.publisher = std::thread([&s] { s.publish_loop(); });
+  while (!runtime::stop_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  {
+    std::lock_guard<std::mutex> lk(s.bench_mu);
+    if (s.child && s.child->running()) {
+      std::fprintf(stderr, "console: stopping the run it started (%s)\n", s.run_folder.c_str());
+      s.child->signal(SIGINT);
+      (void)s.child->wait();
+    }
+  }
+  s.stop = true;
+  s.feed.join();
+  s.publisher.join();
+}
+
+}  // namespace hil::console
