@@ -6,7 +6,7 @@
 //   hil console --replay runs/steady-smc-20261215-140000 --speed 4
 //
 // Exit codes: 0 stopped with Ctrl-C / SIGTERM; 1 it cannot serve (port taken, LCM not starting, the
-// page missing); 2 a bad option.
+// page missing, no such replay); a bad option value: CLI11's usage code, as every command.
 #include <cstdio>
 #include <memory>
 
