@@ -58,6 +58,17 @@ def stop_console(proc):
         return -9
 
 
+def until(driver, condition, timeout=20, poll=0.1):
+    """True once condition(driver) holds, False if it did not within `timeout` seconds."""
+    from selenium.common.exceptions import TimeoutException
+    from selenium.webdriver.support.ui import WebDriverWait
+    try:
+        WebDriverWait(driver, timeout, poll).until(condition)
+        return True
+    except TimeoutException:
+        return False
+
+
 def ws_handshake(port, origin):
     """The HTTP status line of a WebSocket upgrade from `origin` ("" if the server closed it)."""
     with socket.create_connection(("127.0.0.1", port), timeout=5) as s:
@@ -77,7 +88,7 @@ def main():
         from selenium import webdriver
         from selenium.webdriver.chrome.service import Service
         from selenium.webdriver.common.by import By
-        from selenium.webdriver.support.ui import Select, WebDriverWait
+        from selenium.webdriver.support.ui import Select
     except ImportError:
         print("SKIPPED: needs python3-selenium (scripts/setup.sh installs it)")
         return 77
@@ -112,14 +123,9 @@ def main():
     try:
         driver.set_script_timeout(30)
         driver.get(url)
-        wait = WebDriverWait(driver, 20, poll_frequency=0.1)
         text = lambda css: driver.find_element(By.CSS_SELECTOR, css).text  # noqa: E731
         js = driver.execute_script
-        try:
-            wait.until(lambda d: text("#access") == "write" and text("#mode") == "live")
-            connected = True
-        except Exception:  # noqa: BLE001
-            connected = False
+        connected = until(driver, lambda d: text("#access") == "write" and text("#mode") == "live")
         check("the page connects: live, write access", connected, text("#access") + " / " + text("#mode"))
         errors = [e for e in driver.get_log("browser") if e.get("level") == "SEVERE"]
         check("the page loads without a script error (its own dygraphs, no CDN)", not errors, f"{errors[:3]}")
@@ -131,11 +137,7 @@ def main():
         d.clear()
         d.send_keys("45")
         driver.find_element(By.ID, "start").click()
-        try:
-            WebDriverWait(driver, 30, 0.2).until(lambda d: js("return hil.samples()") > 50)
-            started = True
-        except Exception:  # noqa: BLE001
-            started = False
+        started = until(driver, lambda d: js("return hil.samples()") > 50, 30, 0.2)
         check("a run started from the page fills the traces", started,
               text("#run-status") + " | " + open(os.path.join(work, "console.log")).read()[-800:])
         n1 = js("return hil.samples()")
@@ -146,7 +148,8 @@ def main():
         run_folder = folders[0] if folders else ""
 
         # Settled at 0.20, then the target to 0.25 from the page.
-        WebDriverWait(driver, 30, 0.2).until(lambda d: js("return hil.last('t', 0.01)[0] || 0") > 8.0)
+        check("the run reaches t = 8 s",
+              until(driver, lambda d: js("return hil.last('t', 0.01)[0] || 0") > 8.0, 30, 0.2))
         before = js("return hil.last('slip', 2)")
         mean_before = sum(before) / max(1, len(before))
         check("before: the slip holds the target 0.20", abs(mean_before - 0.20) < 0.03, f"{mean_before:.4f}")
@@ -154,11 +157,7 @@ def main():
         tgt.clear()
         tgt.send_keys("0.25")
         driver.find_element(By.ID, "target-set").click()
-        try:
-            wait.until(lambda d: "accepted" in text("#target-status"))
-            acked = True
-        except Exception:  # noqa: BLE001
-            acked = False
+        acked = until(driver, lambda d: "accepted" in text("#target-status"))
         check("the target 0.25 is acknowledged by the ECU", acked, text("#target-status"))
         t_set = js("return hil.last('t', 0.01)[0]")
         followed = False
@@ -181,25 +180,14 @@ def main():
         inp.clear()
         inp.send_keys("0.3")
         driver.find_element(By.CSS_SELECTOR, row + " button.set").click()
-        try:
-            wait.until(lambda d: text(row + " .status").startswith("accepted"))
-            ok = True
-        except Exception:  # noqa: BLE001
-            ok = False
+        ok = until(driver, lambda d: text(row + " .status").startswith("accepted"))
         check("a gain (smc.boundary_layer_psi = 0.3) is acknowledged", ok, text(row + " .status"))
-        try:
-            wait.until(lambda d: "set smc.boundary_layer_psi=0.3: accepted" in text("#actions"))
-            logged = True
-        except Exception:  # noqa: BLE001
-            logged = False
+        logged = until(driver, lambda d: "set smc.boundary_layer_psi=0.3: accepted" in text("#actions"))
         check("and listed as an operator action", logged, text("#actions")[-300:])
         inp.clear()
         inp.send_keys("1000")
         driver.find_element(By.CSS_SELECTOR, row + " button.set").click()
-        try:
-            wait.until(lambda d: text(row + " .status").startswith("refused"))
-        except Exception:  # noqa: BLE001
-            pass
+        until(driver, lambda d: text(row + " .status").startswith("refused"))
         st = text(row + " .status")
         check("an out-of-range gain is refused with its range", "refused" in st and "out of range [" in st, st)
 
@@ -210,12 +198,8 @@ def main():
                 .observe(el, {childList: true, subtree: true, characterData: true});""")
         Select(driver.find_element(By.ID, "fault")).select_by_value("corrupt_crc_hitch")
         driver.find_element(By.ID, "inject").click()
-        try:
-            wait.until(lambda d: text("#fault-status").strip() != "")
-        except Exception:  # noqa: BLE001
-            pass
-        check("a catalogue fault is taken by the run's gateway", "ok: live" in text("#fault-status"),
-              text("#fault-status"))
+        taken = until(driver, lambda d: "ok: live" in text("#fault-status"))
+        check("a catalogue fault is taken by the run's gateway", taken, text("#fault-status"))
         names = {"SensorTimeout", "CrcError", "CounterError", "Watchdog", "SensorInvalid", "TaskOverrun",
                  "OutputSaturated", "SignalOutOfRange"}
         # (The Safe state lasts about 0.6 s and the page gets a status every 0.2 s: the statuses it
@@ -233,19 +217,11 @@ def main():
         check("the ECU's reaction shows: Safe, with its fault flags by name",
               bool(safe) and set(sum(safe, [])) <= names and bool(drawn) and drawn <= names,
               f"statuses in Safe {safe[:3]}, drawn {drawn}")
-        try:
-            WebDriverWait(driver, 5, 0.05).until(lambda d: text("#ecu-state") == "Run")
-            back = True
-        except Exception:  # noqa: BLE001
-            back = False
+        back = until(driver, lambda d: text("#ecu-state") == "Run", 5, 0.05)
         check("and Run again once the fault has ended", back, text("#ecu-state"))
         Select(driver.find_element(By.ID, "fault")).select_by_value("valve_stuck")
         driver.find_element(By.ID, "inject").click()
-        try:
-            wait.until(lambda d: "bus faults only" in text("#fault-status"))
-            back = True
-        except Exception:  # noqa: BLE001
-            back = False
+        back = until(driver, lambda d: "bus faults only" in text("#fault-status"))
         check("an I/O fault of the catalogue is refused by the gateway with its reason", back, text("#fault-status"))
 
         # Exports.
@@ -289,11 +265,7 @@ def main():
 
         # Stop from the page.
         driver.find_element(By.ID, "stop").click()
-        try:
-            WebDriverWait(driver, 30, 0.2).until(lambda d: "ended" in text("#actions"))
-            ended = True
-        except Exception:  # noqa: BLE001
-            ended = False
+        ended = until(driver, lambda d: "ended" in text("#actions"), 30, 0.2)
         check("stopped from the page, the run ends (an action says how)", ended, text("#actions")[-300:])
     finally:
         driver.quit()
@@ -317,17 +289,12 @@ def main():
     try:
         driver.get(url2)
         text = lambda css: driver.find_element(By.CSS_SELECTOR, css).text  # noqa: E731
-        WebDriverWait(driver, 20, 0.1).until(lambda d: text("#mode") == "replay")
-        WebDriverWait(driver, 20, 0.1).until(lambda d: d.execute_script("return hil.samples()") > 200)
-        check("the replay fills the traces", True)
+        check("the replay fills the traces",
+              until(driver, lambda d: text("#mode") == "replay" and d.execute_script("return hil.samples()") > 200))
         check("read-only: the write controls are disabled",
               not driver.find_element(By.ID, "start").is_enabled()
               and not driver.find_element(By.ID, "target-set").is_enabled() and text("#access") == "read-only")
-        try:
-            WebDriverWait(driver, 20, 0.2).until(lambda d: "set target_slip=0.25" in text("#actions"))
-            seen = True
-        except Exception:  # noqa: BLE001
-            seen = False
+        seen = until(driver, lambda d: "set target_slip=0.25" in text("#actions"), 20, 0.2)
         check("the recorded operator actions replay with it", seen, text("#actions")[-300:])
         r = driver.execute_script("return hil.send({op: 'set', name: 'target_slip', value: 0.3})")
         check("a write to a replay is refused", not r.get("ok"), f"{r}")

@@ -349,6 +349,7 @@ struct Console::Impl {
           Json{{"telemetry_dropped",
                 (rt_plant ? rt_plant->telemetry_dropped : 0) + (rt_ecu ? rt_ecu->telemetry_dropped : 0)},
                {"ecu_records_missing", ecu_missing},
+               {"sensor_frames_rejected", ecu ? ecu->sensor_frames_rejected : 0},
                {"unanswered_periods", rt_plant ? rt_plant->unanswered_periods : 0},
                {"skipped_ticks", (rt_plant ? rt_plant->skipped_ticks : 0) + (rt_ecu ? rt_ecu->skipped_ticks : 0)},
                {"messages", messages}};
