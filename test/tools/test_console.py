@@ -191,6 +191,13 @@ def main():
         st = text(row + " .status")
         check("an out-of-range gain is refused with its range", "refused" in st and "out of range [" in st, st)
 
+        # A change from a script while the page watches: hil set, the same ParamSet path.
+        hs = subprocess.run([hil, "set", "--can", ECU_BUS, "pid.kp=21.5"], capture_output=True, text=True, timeout=30)
+        check("hil set during the run: accepted (exit 0)", hs.returncode == 0 and "accepted" in hs.stdout,
+              hs.stdout + hs.stderr)
+        seen = until(driver, lambda d: "hil set: set pid.kp=21.5: accepted" in text("#actions"))
+        check("and the page lists it among the operator actions", seen, text("#actions")[-300:])
+
         # A live fault from the catalogue.
         t_fault = js("return hil.last('t', 0.01)[0]")
         js("""window.drawnFlags = []; const el = document.getElementById('fault-flags');
@@ -277,7 +284,8 @@ def main():
     out = rep.stdout if rep else ""
     check("hil report lists the operator actions recorded with the run",
           "Operator actions:" in out and "set target_slip=0.25: accepted" in out
-          and "set smc.boundary_layer_psi=1000: refused: out of range" in out and "fault corrupt_crc_hitch" in out,
+          and "set smc.boundary_layer_psi=1000: refused: out of range" in out and "fault corrupt_crc_hitch" in out
+          and "hil set: set pid.kp=21.5: accepted" in out,
           out[-900:] + (rep.stderr[-300:] if rep else "no run folder"))
 
     # Replay of that run folder, read-only.

@@ -90,7 +90,7 @@ void add_set_get_commands(CLI::App& app) {
         }
       }
       const auto note = [&](const std::string& text, double value) {
-        if (log && !log->record(NAN, "hil set: " + text, value)) {
+        if (log && !log->record(NAN, console::kHilSetActionPrefix + text, value)) {
           std::fprintf(stderr, "hil set: warning: the change could not be logged on %s\n", o->lcm_url.c_str());
         }
       };

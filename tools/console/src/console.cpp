@@ -211,8 +211,11 @@ struct Console::Impl {
       std::lock_guard<std::mutex> lk(state_mu);
       ++messages;
     }
-    if (m.kind == hil_lcm::run_event_t::OPERATOR_ACTION && replay) {  // a recorded action, replayed
+    if (m.kind != hil_lcm::run_event_t::OPERATOR_ACTION) return;
+    if (replay) {  // a recorded action, replayed
       broadcast_action(Json{{"type", "action"}, {"t_s", m.t_s}, {"text", m.text}, {"recorded", true}}.dump());
+    } else if (m.text.rfind(kHilSetActionPrefix, 0) == 0) {  // another tool's (this console's own come back too)
+      broadcast_action(Json{{"type", "action"}, {"t_s", bench_time()}, {"text", m.text}}.dump());
     }
   }
 

@@ -14,6 +14,9 @@ class LCM;
 
 namespace hil::console {
 
+// How the actions of `hil set` begin: the console lists them live among its own.
+inline constexpr const char* kHilSetActionPrefix = "hil set: ";
+
 class OperatorLog {
  public:
   // Throws std::runtime_error if LCM cannot start on `lcm_url`.
