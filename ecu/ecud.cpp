@@ -10,7 +10,6 @@
 
 #include <CLI/CLI.hpp>
 
-#include "hil/bridge/controllers.hpp"
 #include "hil/bridge/open_bus.hpp"
 #include "hil/ecu/design.hpp"
 #include "hil/ecu/task.hpp"
@@ -33,17 +32,18 @@ int run(const Options& o) {
   const auto overrun = runtime::parse_overrun_policy(o.overrun);
   // The ECU's calibration (valve map, eq. 12 coefficients, inputs) from its nominal tractor.
   const auto op = ecu::nominal_tractor(ecu_cfg);
-  ecu::EcuControllers controllers(ecu_cfg, op);
-  auto settings = ecu::ecu_node_settings(ecu_cfg, op, bridge::controller_id(o.controller), o.target);
+  const auto type = ecu::ControllerType::resolve(o.controller);
+  ecu::EcuControllers controllers(ecu_cfg, op, type.is_plugin() ? &type : nullptr);
+  auto settings = ecu::ecu_node_settings(ecu_cfg, op, ecu::controller_slot(type), o.target);
   settings.enabled_initial = !o.disabled;
   const auto bus_ptr = bridge::open_can_bus(o.can);
   bridge::CanBus& bus = *bus_ptr;
-  ecu::EcuNode node(bus, controllers.raw, settings, 0);
+  ecu::EcuNode node(bus, controllers.raw, controllers.params, settings, 0);
   bridge::DaemonTelemetry telemetry(o.telemetry, o.lcm_url, "ecud");
   ecu::EcuTask task(node, bus, settings.period_ns, telemetry.publisher());
   runtime::apply_realtime_setup(o.realtime(), "ecud", stderr);
   runtime::install_stop_handlers();
-  std::fprintf(stderr, "ecud: %s on %s, %s, period %.1f ms\n", o.controller.c_str(),
+  std::fprintf(stderr, "ecud: %s on %s, %s, period %.1f ms\n", type.origin().c_str(),
                bridge::describe_bus(o.can, bus).c_str(), o.lockstep ? "lockstep" : "real time", ecu_cfg.period_s * 1e3);
   if (!o.ready_file.empty()) runtime::write_text_file(o.ready_file, std::to_string(getpid()) + "\n");  // bus open
 
@@ -70,14 +70,16 @@ int run(const Options& o) {
   std::fprintf(
       stderr,
       "ecud: %llu periods, %llu in safe state (%llu entries); sensor frames ok %llu, rejected %llu (%llu out of "
-      "range); host commands %llu (rejected %llu); param requests %llu; tx dropped %llu; final state %d, "
-      "target %.4f\n",
+      "range); host commands %llu (rejected %llu); param requests %llu; tx dropped %llu; controller faults %llu "
+      "(%s); controller step %.2f us worst (CPU); final state %d, target %.4f\n",
       static_cast<unsigned long long>(c.periods), static_cast<unsigned long long>(c.periods_in_safe),
       static_cast<unsigned long long>(c.safe_entries), static_cast<unsigned long long>(c.sensor_frames_ok),
       static_cast<unsigned long long>(c.sensor_frames_rejected),
       static_cast<unsigned long long>(c.sensor_frames_out_of_range), static_cast<unsigned long long>(c.host_commands),
       static_cast<unsigned long long>(c.host_commands_rejected), static_cast<unsigned long long>(c.param_requests),
-      static_cast<unsigned long long>(c.tx_dropped), static_cast<int>(node.state()),
+      static_cast<unsigned long long>(c.tx_dropped), static_cast<unsigned long long>(c.controller_faults),
+      ecu::to_string(node.controller_fault_cause()), static_cast<double>(node.step_timing().max_ns) * 1e-3,
+      static_cast<int>(node.state()),
       static_cast<double>(node.target_slip()));
   if (!o.summary.empty()) {
     runtime::write_json_file(o.summary,
@@ -89,6 +91,10 @@ int run(const Options& o) {
                                            {"sensor_frames_rejected", c.sensor_frames_rejected},
                                            {"sensor_frames_out_of_range", c.sensor_frames_out_of_range},
                                            {"host_commands", c.host_commands},
+                                           {"controller", type.canonical_spec()},
+                                           {"controller_faults", c.controller_faults},
+                                           {"controller_fault_cause", ecu::to_string(node.controller_fault_cause())},
+                                           {"step_time_max_ns", node.step_timing().max_ns},
                                            {"target_slip", node.target_slip()},
                                            {"final_state", static_cast<int>(node.state())},
                                            {"lockstep_syncs", r.counters.syncs},
@@ -116,8 +122,9 @@ int main(int argc, char** argv) {
     app.get_option("--can")->description(hil::bridge::kBusSpecHelp);
     app.add_option("--ecu-config", o.ecu, "control period, nominal tractor ([calibration]), inputs, tuning")
         ->capture_default_str();
-    app.add_option("--controller", o.controller, "initial controller: smc | fuzzy-pid | pid")
-        ->check(CLI::IsMember(hil::bridge::controller_names()))
+    app.add_option("--controller", o.controller,
+                   "initial controller: smc | fuzzy-pid | pid | plugin:PATH[#NAME] (a controller library, loaded "
+                   "into slot 3)")
         ->capture_default_str();
     app.add_option("--target", o.target, "initial target slip")->capture_default_str();
     app.add_flag("--disabled", o.disabled,

@@ -13,9 +13,10 @@ std::vector<std::string> controller_names() {
 
 db::ControllerId controller_id(std::string_view name) {
   if (const auto id = find_controller(name)) return *id;
+  if (name.substr(0, kPluginSpecPrefix.size()) == kPluginSpecPrefix) return db::ControllerId::kPlugin;
   std::string known;
   for (const auto& c : kControllerNames) known += std::string(known.empty() ? "" : ", ") + c.name;
-  throw runtime::ConfigError("unknown controller \"" + std::string(name) + "\" (" + known + ")");
+  throw runtime::ConfigError("unknown controller \"" + std::string(name) + "\" (" + known + ", or plugin:PATH[#NAME])");
 }
 
 }  // namespace hil::bridge

@@ -83,6 +83,13 @@ const runtime::CsvColumn<E> kEcuColumns[] = {
     {"periods_in_safe", &E::periods_in_safe},
     {"sensor_frames_rejected", &E::sensor_frames_rejected},
     {"host_commands", &E::host_commands},
+    {"aux0", &E::aux0},
+    {"aux1", &E::aux1},
+    {"aux2", &E::aux2},
+    {"aux3", &E::aux3},
+    {"controller_fault", &E::controller_fault},
+    {"controller_faults", &E::controller_faults},
+    {"step_time_ns", &E::step_time_ns},
 };
 
 }  // namespace

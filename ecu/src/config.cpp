@@ -1,8 +1,11 @@
 #include "hil/ecu/config.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <array>
+#include <cstdio>
+#include <limits>
 #include <string>
-
-#include "hil/ecu/params.hpp"
 
 namespace hil::ecu {
 
@@ -12,23 +15,81 @@ using runtime::TomlReader;
 namespace {
 float f(double v) { return static_cast<float>(v); }
 
-// A gain the operator may also change while the bench runs: its key, unit, range and description
-// from the ParamSet table (params.hpp), so the file and the bus accept the same values.
-float tunable(TomlReader& t, ParamId id) {
-  const ParamInfo* p = find_param(static_cast<std::uint8_t>(id));
-  const std::string name = p->name;
-  return f(t.number(name.substr(name.find('.') + 1), p->unit, p->min, p->max, p->description));
+// The ECU's own sections (not a controller's).
+constexpr std::array<std::string_view, 4> kEcuSections = {"control", "calibration", "inputs", "output_stage"};
+
+bool is_ecu_section(std::string_view s) {
+  return std::find(kEcuSections.begin(), kEcuSections.end(), s) != kEcuSections.end();
 }
+
+std::string number(double v) {
+  std::array<char, 32> b{};
+  std::snprintf(b.data(), b.size(), "%.9g", v);
+  return b.data();
+}
+
+// A controller's section: against its table where it is a built-in's (units, ranges and
+// descriptions for `hil params`), else as written, to be checked when its plugin is bound.
+EcuConfig::Section read_controller_section(TomlReader& root, const std::string& name) {
+  auto t = root.section(name);
+  EcuConfig::Section s{name, {}};
+  const hil_controller_descriptor* builtin = nullptr;
+  for (std::size_t i = 0; i < builtin_descriptors().size(); ++i) {
+    if (ControllerType::builtin(i).section() == name) builtin = builtin_descriptors()[i];
+  }
+  if (builtin != nullptr) {
+    for (std::uint32_t i = 0; i < builtin->param_count; ++i) {
+      const auto& p = builtin->params[i];
+      if (!t.has(p.name)) continue;  // the default
+      const double v = (p.flags & HIL_PARAM_BOOLEAN) != 0
+                           ? (t.boolean(p.name, p.description) ? 1.0 : 0.0)
+                           : t.number(p.name, p.unit, p.min, p.max, p.description);
+      s.values.emplace_back(p.name, v);
+    }
+    t.finish();
+    return s;
+  }
+  for (const auto& key : t.keys()) {
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+    // A boolean as 0/1; anything but a number or a boolean is an error here.
+    try {
+      s.values.emplace_back(key, t.boolean(key, "a controller parameter") ? 1.0 : 0.0);
+    } catch (const ConfigError&) {
+      s.values.emplace_back(key, t.number(key, "its unit", -kInf, kInf, "a controller parameter"));
+    }
+  }
+  t.finish();
+  return s;
+}
+
 }  // namespace
 
 EcuConfig load_ecu_config(const std::filesystem::path& path, std::vector<runtime::ParamDoc>* docs,
                           const std::vector<std::pair<std::string, double>>* overrides) {
-  TomlReader root = TomlReader::open(path, docs, overrides);
+  // Overrides of the ECU's own keys go through the reader (typos are errors there); those of a
+  // controller's are checked against its table when it is built.
+  std::vector<std::pair<std::string, double>> own;
   EcuConfig c{};
+  c.path = path;
+  for (const auto& o : overrides != nullptr ? *overrides : std::vector<std::pair<std::string, double>>{}) {
+    const auto dot = o.first.find('.');
+    if (dot != std::string::npos && !is_ecu_section(o.first.substr(0, dot))) {
+      c.controller_overrides.push_back(o);
+    } else {
+      own.push_back(o);
+    }
+  }
+  TomlReader root = TomlReader::open(path, docs, &own);
   {
     auto t = root.section("control");
     c.period_s = t.number("period_s", "s", 1e-3, 0.1, "control period of the ECU task");
+    c.step_budget_s = t.number("step_budget_s", "s", 1e-6, 0.1,
+                               "CPU time one controller step may take (more: ControllerFault, safe state)");
     t.finish();
+    if (c.step_budget_s > c.period_s) {
+      throw ConfigError(t.where("step_budget_s") + " = " + number(c.step_budget_s) +
+                        " s is longer than the control period " + number(c.period_s) + " s");
+    }
   }
   {
     auto t = root.section("calibration");
@@ -52,56 +113,73 @@ EcuConfig load_ecu_config(const std::filesystem::path& path, std::vector<runtime
     c.zero_band_V = f(t.number("zero_band_V", "V", 0, 0.5, "|u| below this gives the neutral voltage"));
     t.finish();
   }
-  {
-    auto t = root.section("smc");
-    auto& s = c.smc;
-    s.C = tunable(t, ParamId::kSmcC);
-    s.epsilon_per_s = tunable(t, ParamId::kSmcEpsilon);
-    s.k_per_s = tunable(t, ParamId::kSmcK);
-    s.psi = tunable(t, ParamId::kSmcPsi);
-    s.position_gain_per_s = tunable(t, ParamId::kSmcPositionGain);
-    s.depth_min_m = f(t.number("depth_min_m", "m", 0, 0.5, "smallest depth demand"));
-    s.depth_max_m = f(t.number("depth_max_m", "m", 0.01, 0.8, "largest depth demand"));
-    s.min_depth_for_soil_estimate_m =
-        f(t.number("min_depth_for_soil_estimate_m", "m", 0.001, 0.3, "depth below which the soil estimate is held"));
-    t.finish();
-    if (s.depth_max_m <= s.depth_min_m) {
-      throw ConfigError(t.where("depth_max_m") + " must be greater than depth_min_m");
-    }
-  }
-  {
-    auto t = root.section("fuzzy_pid");
-    auto& z = c.fuzzy;
-    z.kp0 = tunable(t, ParamId::kFuzzyKp0);
-    z.ki0 = tunable(t, ParamId::kFuzzyKi0);
-    z.kd0 = tunable(t, ParamId::kFuzzyKd0);
-    z.q_p = tunable(t, ParamId::kFuzzyQp);
-    z.q_i = tunable(t, ParamId::kFuzzyQi);
-    z.q_d = tunable(t, ParamId::kFuzzyQd);
-    z.e_scale = tunable(t, ParamId::kFuzzyEScale);
-    z.ec_scale = tunable(t, ParamId::kFuzzyEcScale);
-    z.input_half_range = f(t.number("input_half_range", "1", 0.01, 10, "half width of the e/ec universe"));
-    z.input_sigma = crossing_half_sigma(z.input_half_range);
-    z.output_half_range = f(t.number("output_half_range", "1", 0.01, 100, "half width of the dK universe"));
-    z.output_sigma = crossing_half_sigma(z.output_half_range);
-    z.output_limit_V = f(t.number("output_limit_V", "V", 0.01, 5, "|u| limit beyond the dead band"));
-    z.derivative_on_measurement =
-        t.boolean("derivative_on_measurement", "D increment on the slip instead of the error");
-    z.tables_use_target_minus_slip =
-        t.boolean("tables_use_target_minus_slip", "feed the rule tables e = target - slip (their convention)");
-    t.finish();
-  }
-  {
-    auto t = root.section("pid");
-    auto& p = c.pid;
-    p.kp = tunable(t, ParamId::kPidKp);
-    p.ki = tunable(t, ParamId::kPidKi);
-    p.kd = tunable(t, ParamId::kPidKd);
-    p.output_limit_V = f(t.number("output_limit_V", "V", 0.01, 5, "|u| limit beyond the dead band"));
-    t.finish();
+  for (const auto& key : root.keys()) {
+    if (!is_ecu_section(key)) c.controller_sections.push_back(read_controller_section(root, key));
   }
   root.finish();
+  // The built-ins' values (and overrides of them) are checked now, not when a run starts.
+  for (std::size_t i = 0; i < builtin_descriptors().size(); ++i) {
+    (void)controller_parameters(c, ControllerType::builtin(i));
+  }
   return c;
+}
+
+std::vector<double> controller_parameters(const EcuConfig& ecu, const ControllerType& type) {
+  const auto& d = type.descriptor();
+  const std::string section = type.section();
+  std::vector<double> v = type.defaults();
+  auto set = [&](const std::string& key, double value, const std::string& where) {
+    const int i = type.param_index(key);
+    if (i < 0) {
+      std::string known;
+      for (std::uint32_t k = 0; k < d.param_count; ++k) known += std::string(known.empty() ? "" : ", ") + d.params[k].name;
+      throw ConfigError(where + ": " + type.origin() + " has no parameter " + key + " (it has: " +
+                        (known.empty() ? "none" : known) + ")");
+    }
+    const auto& p = d.params[i];
+    const bool whole = (p.flags & (HIL_PARAM_BOOLEAN | HIL_PARAM_INTEGER)) != 0;
+    if (!std::isfinite(value) || value < p.min || value > p.max || (whole && std::floor(value) != value)) {
+      throw ConfigError(where + " = " + number(value) + " is out of range [" + number(p.min) + ", " + number(p.max) +
+                        "] " + p.unit + (whole ? ", a whole number" : "") + " (" + p.description + ")");
+    }
+    v[static_cast<std::size_t>(i)] = value;
+  };
+  for (const auto& s : ecu.controller_sections) {
+    if (s.name != section) continue;
+    for (const auto& [key, value] : s.values) set(key, value, ecu.path.string() + ": [" + section + "] " + key);
+  }
+  for (const auto& [dotted, value] : ecu.controller_overrides) {
+    const auto dot = dotted.find('.');
+    if (dotted.substr(0, dot) != section) continue;
+    set(dotted.substr(dot + 1), value, ecu.path.string() + ": override " + dotted);
+  }
+  return v;
+}
+
+void check_controller_sections(const EcuConfig& ecu, std::span<const ControllerType* const> types) {
+  auto known = [&](std::string_view section) {
+    for (const auto* t : types) {
+      if (t != nullptr && t->section() == section) return true;
+    }
+    return false;
+  };
+  std::string names;
+  for (const auto* t : types) {
+    if (t != nullptr) names += std::string(names.empty() ? "" : ", ") + t->section();
+  }
+  for (const auto& s : ecu.controller_sections) {
+    if (!known(s.name)) {
+      throw ConfigError(ecu.path.string() + ": [" + s.name + "] is no section of the ECU (control, calibration, "
+                        "inputs, output_stage) nor of a controller it holds (" + names +
+                        "): a typo, or a plugin that is not loaded (--controller plugin:PATH)");
+    }
+  }
+  for (const auto& [dotted, value] : ecu.controller_overrides) {
+    if (!known(dotted.substr(0, dotted.find('.')))) {
+      throw ConfigError(ecu.path.string() + ": override " + dotted + ": no such key (the ECU's controllers: " + names +
+                        ")");
+    }
+  }
 }
 
 }  // namespace hil::ecu

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <string>
 
-#include "hil/bridge/controllers.hpp"
+#include <optional>
 #include "hil/plant/config.hpp"
 
 namespace hil::ecu {
@@ -43,68 +43,101 @@ SmcCoefficients derive_smc_coefficients(const plant::OperatingState& op) {
   return k;
 }
 
-ValveCalibration valve_calibration(const plant::ValveParams& v) {
-  return {f(v.lift_open_V),  f(v.lift_second_offset_V),
-          f(v.lift_gain),    f(v.lift_break_ratio),
-          f(v.lower_open_V), f(v.lower_second_offset_V),
-          f(v.lower_gain),   f(v.lower_break_ratio),
-          f(v.min_V),        f(v.max_V),
-          f(v.neutral_V)};
+hil_calibration controller_calibration(const EcuConfig& ecu, const plant::OperatingState& nominal) {
+  const auto& p = nominal.params;
+  const auto& v = p.valve;
+  const SmcCoefficients k = derive_smc_coefficients(nominal);
+  hil_calibration c{};
+  c.struct_size = sizeof(hil_calibration);
+  c.period_s = ecu.period_s;
+  c.valve_min_V = v.min_V;
+  c.valve_max_V = v.max_V;
+  c.valve_neutral_V = v.neutral_V;
+  c.lift_open_V = v.lift_open_V;
+  c.lift_second_offset_V = v.lift_second_offset_V;
+  c.lift_gain_per_V = v.lift_gain;
+  c.lift_break_ratio = v.lift_break_ratio;
+  c.lower_open_V = v.lower_open_V;
+  c.lower_second_offset_V = v.lower_second_offset_V;
+  c.lower_gain_per_V = v.lower_gain;
+  c.lower_break_ratio = v.lower_break_ratio;
+  c.flow_unit_m3_per_s = v.flow_unit_m3s;
+  c.zero_band_V = ecu.zero_band_V;
+  c.depth_gain = p.hitch.depth_gain;
+  c.nominal_stroke_m = p.hitch.nominal_stroke_m;
+  c.nominal_depth_m = p.hitch.nominal_depth_m;
+  c.plough_width_m = p.soil.plough_width_m;
+  c.piston_area_m2 = p.hydraulics.piston_area_m2;
+  c.leakage_m3_per_s_Pa = p.hydraulics.leakage_m3_per_s_Pa;
+  c.lift_pressure_drop_Pa = p.hydraulics.lift_pressure_drop_Pa;
+  c.return_pressure_Pa = p.hydraulics.return_pressure_Pa;
+  c.oil_density_kg_per_m3 = p.hydraulics.oil_density_kg_per_m3;
+  c.vertical_to_horizontal_ratio = p.soil.vertical_to_horizontal_ratio;
+  c.draft_to_cylinder_ratio = p.hitch.draft_to_cylinder_ratio;
+  c.soil_k_N_per_m2 = p.operating_point.soil_k_N_per_m2;
+  c.tractor_mass_kg = p.body.tractor_mass_kg;
+  c.plough_mass_kg = p.body.plough_mass_kg;
+  c.gravity_mps2 = p.body.gravity_mps2;
+  c.rolling_radius_m = p.engine.rolling_radius_m;
+  c.wheelbase_m = p.body.wheelbase_m;
+  c.operating_slip = nominal.slip;
+  c.operating_speed_mps = nominal.x0[plant::kGroundSpeed];
+  c.operating_depth_m = p.operating_point.depth_m;
+  c.max_slip = p.traction.max_slip;
+  // eq. (12) in double as derived, the floats the firmware holds widened back (exact).
+  c.smc_k0_N = k.k0_N;
+  c.smc_k1_per_speed_kg = k.k1_per_speed_kg;
+  c.smc_k2_Ns_per_m = k.k2_Ns_per_m;
+  c.smc_k3 = k.k3;
+  c.smc_k4 = k.k4;
+  c.smc_k5 = k.k5;
+  c.smc_k6 = k.k6;
+  c.smc_k7 = k.k7;
+  c.hitch_force_per_draft = p.hitch.depth_gain * p.soil.vertical_to_horizontal_ratio - p.hitch.draft_to_cylinder_ratio;
+  return c;
 }
 
-std::unique_ptr<SlipController> build_controller(bridge::db::ControllerId id, const EcuConfig& c,
-                                                 const plant::OperatingState& op) {
-  const auto& v = op.params.valve;
-  const ValveOutputStage stage{f(v.lift_open_V), f(v.lower_open_V), f(v.neutral_V),
-                               f(v.min_V),       f(v.max_V),        c.zero_band_V};
-  if (id == bridge::db::ControllerId::kSmc) {
-    const auto& p = op.params;
-    if (p.hitch.depth_gain * p.soil.vertical_to_horizontal_ratio - p.hitch.draft_to_cylinder_ratio <= 0.0) {
-      throw ConfigError("smc: G lambda - kappa_H must be > 0: the cylinder force must rise with draft");
-    }
-    SmcParams s{};
-    s.sliding_coeff_C = c.smc.C;
-    s.epsilon_per_s = c.smc.epsilon_per_s;
-    s.k_per_s = c.smc.k_per_s;
-    s.boundary_layer_psi = c.smc.psi;
-    s.period_s = f(c.period_s);
-    s.coeff = derive_smc_coefficients(op);
-    s.depth_gain = f(p.hitch.depth_gain);
-    s.plough_width_m = f(p.soil.plough_width_m);
-    s.piston_area_m2 = f(p.hydraulics.piston_area_m2);
-    s.leakage_m3_per_s_Pa = f(p.hydraulics.leakage_m3_per_s_Pa);
-    s.lift_pressure_drop_Pa = f(p.hydraulics.lift_pressure_drop_Pa);
-    s.return_pressure_Pa = f(p.hydraulics.return_pressure_Pa);
-    s.oil_density_kg_per_m3 = f(p.hydraulics.oil_density_kg_per_m3);
-    s.flow_unit_m3s = f(v.flow_unit_m3s);
-    s.position_gain_per_s = c.smc.position_gain_per_s;
-    s.depth_min_m = c.smc.depth_min_m;
-    s.depth_max_m = c.smc.depth_max_m;
-    s.min_depth_for_soil_estimate_m = c.smc.min_depth_for_soil_estimate_m;
-    s.soil_k_initial_N_per_m2 = f(p.operating_point.soil_k_N_per_m2);
-    s.valve = valve_calibration(v);
-    return std::make_unique<SlidingModeController>(s);
+namespace {
+// What each slot holds for an ECU with `plugin` (or none).
+std::array<std::optional<ControllerType>, kControllerSlots> slot_types(const ControllerType* plugin) {
+  std::array<std::optional<ControllerType>, kControllerSlots> types;
+  for (std::size_t i = 0; i < builtin_descriptors().size(); ++i) {
+    if (plugin == nullptr || plugin->name() != builtin_descriptors()[i]->name) types[i] = ControllerType::builtin(i);
   }
-  if (id == bridge::db::ControllerId::kFuzzyPid) {
-    auto z = c.fuzzy;
-    z.period_s = f(c.period_s);
-    z.stage = stage;
-    return std::make_unique<FuzzyPidController>(z);
-  }
-  if (id == bridge::db::ControllerId::kPid) {
-    auto q = c.pid;
-    q.period_s = f(c.period_s);
-    q.stage = stage;
-    return std::make_unique<PidController>(q);
-  }
-  throw ConfigError(std::string("no controller with id ") + std::to_string(static_cast<int>(id)));
+  if (plugin != nullptr) types[kPluginSlot] = *plugin;
+  return types;
 }
 
-EcuControllers::EcuControllers(const EcuConfig& ecu, const plant::OperatingState& op) {
-  for (std::size_t i = 0; i < owned.size(); ++i) {
-    owned[i] = build_controller(bridge::kControllerNames[i].id, ecu, op);
+void check_slots(const EcuConfig& ecu, const std::array<std::optional<ControllerType>, kControllerSlots>& types) {
+  std::array<const ControllerType*, kControllerSlots> held{};
+  for (std::size_t i = 0; i < types.size(); ++i) held[i] = types[i] ? &*types[i] : nullptr;
+  check_controller_sections(ecu, held);
+  for (const auto& t : types) {
+    if (t) (void)controller_parameters(ecu, *t);
+  }
+}
+}  // namespace
+
+void check_controllers(const EcuConfig& ecu, const ControllerType* plugin) { check_slots(ecu, slot_types(plugin)); }
+
+EcuControllers::EcuControllers(const EcuConfig& ecu, const plant::OperatingState& nominal, const ControllerType* plugin)
+    : params(ParamTable::for_controller(plugin)) {
+  const hil_calibration cal = controller_calibration(ecu, nominal);
+  const auto types = slot_types(plugin);
+  check_slots(ecu, types);
+  for (std::size_t i = 0; i < types.size(); ++i) {
+    if (!types[i]) continue;
+    owned[i] = std::make_unique<ControllerInstance>(*types[i], controller_parameters(ecu, *types[i]), cal);
     raw[i] = owned[i].get();
   }
+}
+
+bridge::db::ControllerId controller_slot(const ControllerType& type) noexcept {
+  if (type.is_plugin()) return static_cast<bridge::db::ControllerId>(kPluginSlot);
+  for (std::size_t i = 0; i < builtin_descriptors().size(); ++i) {
+    if (type.name() == builtin_descriptors()[i]->name) return static_cast<bridge::db::ControllerId>(i);
+  }
+  return bridge::db::ControllerId::kSmc;
 }
 
 EcuNodeSettings ecu_node_settings(const EcuConfig& ecu, const plant::OperatingState& op,
@@ -112,6 +145,9 @@ EcuNodeSettings ecu_node_settings(const EcuConfig& ecu, const plant::OperatingSt
   EcuNodeSettings s;
   s.period_ns = std::llround(ecu.period_s * 1e9);
   s.neutral_V = static_cast<float>(op.params.valve.neutral_V);
+  s.valve_min_V = static_cast<float>(op.params.valve.min_V);
+  s.valve_max_V = static_cast<float>(op.params.valve.max_V);
+  s.step_budget_ns = std::llround(ecu.step_budget_s * 1e9);
   s.target_slip_initial = static_cast<float>(initial_target);
   s.controller_initial = controller;
   s.inputs = input_calibration(ecu, op);

@@ -1,9 +1,12 @@
 #include "hil/ecu/node.hpp"
 
+#include <algorithm>
+#include <climits>
 #include <cmath>
 
 #include "hil/bridge/frame_codec.hpp"
 #include "hil/ecu/params.hpp"
+#include "hil/runtime/clock.hpp"
 
 namespace hil::ecu {
 namespace {
@@ -34,10 +37,11 @@ float f(double v) { return static_cast<float>(v); }
 
 }  // namespace
 
-EcuNode::EcuNode(bridge::CanBus& bus, const std::array<SlipController*, 3>& controllers,
-                 const EcuNodeSettings& settings, std::int64_t start_ns)
+EcuNode::EcuNode(bridge::CanBus& bus, const std::array<ControllerInstance*, kControllerSlots>& controllers,
+                 const ParamTable& params, const EcuNodeSettings& settings, std::int64_t start_ns)
     : bus_(bus),
       controllers_(controllers),
+      params_(params),
       settings_(settings),
       checker_(rx_configs(settings), start_ns),
       inputs_(settings.inputs),
@@ -46,9 +50,14 @@ EcuNode::EcuNode(bridge::CanBus& bus, const std::array<SlipController*, 3>& cont
       enabled_(settings.enabled_initial),
       last_valve_V_(settings.neutral_V) {}
 
-SlipController* EcuNode::active() const noexcept {
+ControllerInstance* EcuNode::active() const noexcept {
   const auto i = static_cast<std::size_t>(selected_);
   return i < controllers_.size() ? controllers_[i] : nullptr;
+}
+
+void EcuNode::clear_controller_fault() noexcept {
+  fault_cause_ = ControllerFaultCause::kNone;
+  controller_needs_reset_ = true;
 }
 
 void EcuNode::send(const bridge::CanFrame& fr) noexcept {
@@ -112,13 +121,16 @@ void EcuNode::receive(std::int64_t now_ns) noexcept {
 
 void EcuNode::handle_host(const bridge::CanFrame& fr, std::int64_t now_ns) noexcept {
   db::HostCommand m;
-  if (bridge::receive_checked(checker_, fr, now_ns, m) != RxStatus::kOk || !db::is_known(m.controller_select)) {
+  if (bridge::receive_checked(checker_, fr, now_ns, m) != RxStatus::kOk || !db::is_known(m.controller_select) ||
+      controllers_[static_cast<std::size_t>(m.controller_select)] == nullptr) {
     ++counters_.host_commands_rejected;
     return;
   }
   ++counters_.host_commands;
   target_ = f(m.target_slip);
   if (m.controller_select != selected_ || m.enable != enabled_) controller_needs_reset_ = true;
+  // A new controller, or control enabled again: the operator's acknowledgement of a ControllerFault.
+  if (m.controller_select != selected_ || (m.enable && !enabled_)) clear_controller_fault();
   selected_ = m.controller_select;
   enabled_ = m.enable;
 }
@@ -132,14 +144,16 @@ void EcuNode::handle_param(const bridge::CanFrame& fr, std::int64_t now_ns) noex
   ack.param_status = db::ParamStatus::kAccepted;
   const bool write = req.param_operation == db::ParamOperation::kWrite;
   const float v = req.param_value;
-  const ParamInfo* info = find_param(req.param_id);
+  const ParamInfo* info = params_.find(req.param_id);
   if (info == nullptr) {
     ack.param_status = db::ParamStatus::kUnknownId;
+  } else if (write && !info->live) {
+    ack.param_status = db::ParamStatus::kReadOnly;  // set at configure time (ecu.toml) only
   } else if (write && !in_range(*info, v)) {
     ack.param_status = db::ParamStatus::kOutOfRange;  // the value in effect is answered
   }
   const bool apply = write && ack.param_status == db::ParamStatus::kAccepted;
-  switch (info != nullptr ? info->id : ParamId{}) {
+  switch (info != nullptr && info->owner == kNodeOwner ? static_cast<ParamId>(info->id) : ParamId{}) {
     case ParamId::kTargetSlip:
       if (apply) target_ = v;
       ack.param_value = target_;
@@ -148,6 +162,7 @@ void EcuNode::handle_param(const bridge::CanFrame& fr, std::int64_t now_ns) noex
       if (apply) {
         const bool en = v != 0.0f;
         if (en != enabled_) controller_needs_reset_ = true;
+        if (en && !enabled_) clear_controller_fault();
         enabled_ = en;
       }
       ack.param_value = enabled_ ? 1.0f : 0.0f;
@@ -160,21 +175,23 @@ void EcuNode::handle_param(const bridge::CanFrame& fr, std::int64_t now_ns) noex
         ack.param_status = db::ParamStatus::kOutOfRange;
       } else if (apply && id != selected_) {
         selected_ = id;
-        controller_needs_reset_ = true;
+        clear_controller_fault();
       }
       ack.param_value = static_cast<float>(static_cast<std::uint8_t>(selected_));
       break;
     }
     default:
       if (info != nullptr) {
-        // A controller gain: the controller's live value, changed between two periods.
-        SlipController* c = info->owner < controllers_.size() ? controllers_[info->owner] : nullptr;
-        float* gain = c != nullptr ? c->tunable(info->id) : nullptr;
-        if (gain == nullptr) {
+        // A controller's parameter: its value in effect, a live one changed between two periods.
+        ControllerInstance* c = info->owner < controllers_.size() ? controllers_[info->owner] : nullptr;
+        double now = 0.0;
+        if (c == nullptr || !c->get(info->index, now)) {
           ack.param_status = db::ParamStatus::kUnknownId;  // that controller is not built in this ECU
         } else {
-          if (apply) *gain = v;
-          ack.param_value = *gain;
+          if (apply && (!c->set(info->index, static_cast<double>(v)) || !c->get(info->index, now))) {
+            ack.param_status = db::ParamStatus::kOutOfRange;  // the controller refused the value
+          }
+          ack.param_value = static_cast<float>(now);
         }
       }
       break;
@@ -207,12 +224,12 @@ void EcuNode::run_period(std::int64_t now_ns, std::uint8_t echo) noexcept {
   }
   // The inputs are processed every period (the slip filter runs on), controlling or not.
   const SensorSignals& signals = inputs_.update(raw_);
-  SlipController* ctrl = active();
+  ControllerInstance* ctrl = active();
   const auto previous = state_;
   if (!sensors_valid) {
     state_ = state_ == db::EcuState::kInit ? db::EcuState::kInit : db::EcuState::kSafe;
   } else {
-    state_ = db::EcuState::kRun;
+    state_ = fault_cause_ != ControllerFaultCause::kNone ? db::EcuState::kSafe : db::EcuState::kRun;
   }
   if (state_ == db::EcuState::kSafe && previous != db::EcuState::kSafe) ++counters_.safe_entries;
   if (state_ == db::EcuState::kSafe) ++counters_.periods_in_safe;
@@ -222,14 +239,54 @@ void EcuNode::run_period(std::int64_t now_ns, std::uint8_t echo) noexcept {
       ctrl->reset();
       controller_needs_reset_ = false;
     }
-    u = ctrl->update(signals, target_);
-    telemetry_ = ctrl->telemetry();
+    hil_controller_inputs& in = step_in_;
+    in.time_s = static_cast<double>(now_ns) * 1e-9;
+    in.period_s = static_cast<float>(static_cast<double>(settings_.period_ns) * 1e-9);
+    in.target_slip = target_;
+    in.ecu_state = static_cast<std::int32_t>(state_);
+    in.period = static_cast<std::uint32_t>(counters_.periods);
+    in.slip = signals.slip;
+    in.ground_speed_mps = signals.ground_speed_mps;
+    in.theoretical_speed_mps = signals.theoretical_speed_mps;
+    in.depth_m = signals.depth_m;
+    in.stroke_m = signals.stroke_m;
+    in.pressure_Pa = signals.pressure_Pa;
+    in.draft_N = signals.draft_N;
+    in.vertical_force_N = signals.vertical_force_N;
+    in.drive_force_N = signals.drive_force_N;
+    in.rear_axle_load_N = signals.rear_axle_load_N;
+    in.front_axle_load_N = signals.front_axle_load_N;
+    const std::int64_t t0 = runtime::thread_cpu_ns();
+    const std::int32_t rc = ctrl->step(in, outputs_);
+    const std::int64_t cost = runtime::thread_cpu_ns() - t0;
+    step_timing_.last_ns = cost;
+    step_timing_.max_ns = std::max(step_timing_.max_ns, cost);
+    ++step_timing_.steps;
+    u = outputs_.valve_V;
+    ControllerFaultCause cause = ControllerFaultCause::kNone;
+    if (!std::isfinite(u)) {
+      cause = ControllerFaultCause::kNonFiniteOutput;
+    } else if (u < settings_.valve_min_V || u > settings_.valve_max_V) {
+      cause = ControllerFaultCause::kOutputOutOfRange;
+    } else if (rc != 0) {
+      cause = ControllerFaultCause::kStepFailed;
+    } else if (cost > settings_.step_budget_ns) {
+      cause = ControllerFaultCause::kOverBudget;
+    }
+    if (cause != ControllerFaultCause::kNone) {
+      // The guard: this period's command is already neutral, the safe state from now on.
+      fault_cause_ = cause;
+      ++counters_.controller_faults;
+      state_ = db::EcuState::kSafe;
+      ++counters_.safe_entries;
+      ++counters_.periods_in_safe;
+      controller_needs_reset_ = true;
+      u = settings_.neutral_V;
+    }
   } else {
     controller_needs_reset_ = true;
-    telemetry_ = {};
-    telemetry_.valve_V = u;
+    outputs_ = {};
   }
-  if (!std::isfinite(u)) u = settings_.neutral_V;
   last_valve_V_ = u;
   fault_flags_ = faults;
 
@@ -247,6 +304,7 @@ void EcuNode::run_period(std::int64_t now_ns, std::uint8_t echo) noexcept {
     st.fault_flags = faults;
     st.active_target_slip = target_;
     st.enabled = enabled_;
+    st.controller_fault = fault_cause_ != ControllerFaultCause::kNone;
     (void)bridge::encode_frame(st, status_counter_.next(), fr);
     send(fr);
   }
@@ -266,12 +324,20 @@ hil_lcm::ecu_state_t EcuNode::telemetry_sample(std::int64_t now_ns) const noexce
   m.stroke_m = s.stroke_m;
   m.draft_N = s.draft_N;
   m.drive_force_estimate_N = s.drive_force_N;
-  m.error = telemetry_.error;
-  m.sliding_variable = telemetry_.sliding_variable;
-  m.kp = telemetry_.kp;
-  m.ki = telemetry_.ki;
-  m.kd = telemetry_.kd;
-  m.command = telemetry_.command;
+  const auto& t = outputs_.telemetry;
+  m.error = t[HIL_TEL_ERROR];
+  m.sliding_variable = t[HIL_TEL_SLIDING];
+  m.kp = t[HIL_TEL_KP];
+  m.ki = t[HIL_TEL_KI];
+  m.kd = t[HIL_TEL_KD];
+  m.command = t[HIL_TEL_COMMAND];
+  m.aux0 = t[HIL_TEL_AUX0];
+  m.aux1 = t[HIL_TEL_AUX1];
+  m.aux2 = t[HIL_TEL_AUX2];
+  m.aux3 = t[HIL_TEL_AUX3];
+  m.controller_fault = static_cast<std::int8_t>(fault_cause_);
+  m.controller_faults = static_cast<std::int64_t>(counters_.controller_faults);
+  m.step_time_ns = static_cast<std::int32_t>(std::min<std::int64_t>(step_timing_.last_ns, INT32_MAX));
   m.valve_V = last_valve_V_;
   m.state = static_cast<std::int8_t>(state_);
   m.controller_id = static_cast<std::int8_t>(selected_);

@@ -1,49 +1,68 @@
 #include "hil/ecu/params.hpp"
 
-#include <array>
+#include <algorithm>
 #include <cmath>
 
+#include "hil/runtime/toml_reader.hpp"
+
 namespace hil::ecu {
-namespace {
 
-constexpr std::uint8_t kSmc = 0, kFuzzy = 1, kPid = 2;
+ParamTable::ParamTable(const std::array<const ControllerType*, kControllerSlots>& slots) {
+  params_.push_back({1, "target_slip", "1", 0.0, 0.9, "target slip", kNodeOwner, 0, true});
+  params_.push_back({2, "enable", "0/1", 0.0, 1.0, "slip control enabled (0/1)", kNodeOwner, 0, true});
+  params_.push_back({3, "controller", "id", 0.0, 3.0, "controller: 0 smc, 1 fuzzy PID, 2 PID, 3 the plugin",
+                     kNodeOwner, 0, true});
+  for (std::size_t slot = 0; slot < slots.size(); ++slot) {
+    const ControllerType* t = slots[slot];
+    if (t == nullptr) continue;
+    const auto& d = t->descriptor();
+    if (d.param_count > max_params_in_slot(slot)) {
+      throw runtime::ConfigError(t->origin() + ": " + std::to_string(d.param_count) +
+                                 " parameters; the bus has ids for " + std::to_string(max_params_in_slot(slot)));
+    }
+    for (std::uint32_t i = 0; i < d.param_count; ++i) {
+      const auto& p = d.params[i];
+      params_.push_back({static_cast<std::uint8_t>(first_param_id(slot) + i), t->section() + "." + p.name, p.unit,
+                         p.min, p.max, p.description, static_cast<std::uint8_t>(slot), i,
+                         (p.flags & HIL_PARAM_LIVE) != 0});
+    }
+  }
+  for (std::size_t i = 0; i < params_.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (params_[i].name == params_[j].name) {
+        throw runtime::ConfigError("two controllers of the ECU have a parameter " + params_[i].name);
+      }
+    }
+  }
+}
 
-constexpr std::array<ParamInfo, 19> kParams{{
-    {ParamId::kTargetSlip, "target_slip", "1", 0.0, 0.9, "target slip", kNodeOwner},
-    {ParamId::kEnable, "enable", "0/1", 0.0, 1.0, "slip control enabled (0/1)", kNodeOwner},
-    {ParamId::kControllerSelect, "controller", "id", 0.0, 2.0, "controller: 0 smc, 1 fuzzy PID, 2 PID", kNodeOwner},
-    {ParamId::kSmcC, "smc.sliding_coeff_C", "1", 1e-3, 100.0, "sliding mode coefficient C", kSmc},
-    {ParamId::kSmcEpsilon, "smc.epsilon_per_s", "1/s", 0.0, 100.0, "constant-rate reaching term eps", kSmc},
-    {ParamId::kSmcK, "smc.k_per_s", "1/s", 0.0, 100.0, "exponential reaching term k", kSmc},
-    {ParamId::kSmcPsi, "smc.boundary_layer_psi", "1", 1e-5, 1.0, "boundary layer thickness psi", kSmc},
-    {ParamId::kSmcPositionGain, "smc.position_gain_per_s", "1/s", 0.1, 100.0, "inner piston position loop gain K_x",
-     kSmc},
-    {ParamId::kFuzzyKp0, "fuzzy_pid.kp0", "V/1", 0.0, 1000.0, "initial Kp", kFuzzy},
-    {ParamId::kFuzzyKi0, "fuzzy_pid.ki0", "V/s", 0.0, 1000.0, "initial Ki", kFuzzy},
-    {ParamId::kFuzzyKd0, "fuzzy_pid.kd0", "V s", 0.0, 1000.0, "initial Kd", kFuzzy},
-    {ParamId::kFuzzyQp, "fuzzy_pid.q_p", "V", 0.0, 100.0, "scale of dKp", kFuzzy},
-    {ParamId::kFuzzyQi, "fuzzy_pid.q_i", "V/s", 0.0, 100.0, "scale of dKi", kFuzzy},
-    {ParamId::kFuzzyQd, "fuzzy_pid.q_d", "V s", 0.0, 100.0, "scale of dKd", kFuzzy},
-    {ParamId::kFuzzyEScale, "fuzzy_pid.e_scale", "1", 1e-3, 1e3, "quantisation factor of e", kFuzzy},
-    {ParamId::kFuzzyEcScale, "fuzzy_pid.ec_scale", "s", 1e-4, 1e3, "quantisation factor of ec", kFuzzy},
-    {ParamId::kPidKp, "pid.kp", "V/1", 0.0, 1000.0, "proportional gain", kPid},
-    {ParamId::kPidKi, "pid.ki", "V/s", 0.0, 1000.0, "integral gain", kPid},
-    {ParamId::kPidKd, "pid.kd", "V s", 0.0, 1000.0, "derivative gain", kPid},
-}};
+ParamTable ParamTable::for_controller(const ControllerType* plugin) {
+  std::array<ControllerType, 3> builtins{ControllerType::builtin(0), ControllerType::builtin(1),
+                                         ControllerType::builtin(2)};
+  std::array<const ControllerType*, kControllerSlots> slots{&builtins[0], &builtins[1], &builtins[2], nullptr};
+  if (plugin != nullptr) {
+    for (std::size_t s = 0; s < builtins.size(); ++s) {
+      if (builtins[s].name() == plugin->name()) slots[s] = nullptr;
+    }
+    slots[kPluginSlot] = plugin;
+  }
+  return ParamTable(slots);
+}
 
-}  // namespace
+const ParamTable& ParamTable::builtin() {
+  static const ParamTable table = for_controller(nullptr);
+  return table;
+}
 
-std::span<const ParamInfo> ecu_params() noexcept { return kParams; }
-
-const ParamInfo* find_param(std::uint8_t id) noexcept {
-  for (const auto& p : kParams) {
-    if (static_cast<std::uint8_t>(p.id) == id) return &p;
+const ParamInfo* ParamTable::find(std::uint8_t id) const noexcept {
+  for (const auto& p : params_) {
+    if (p.id == id) return &p;
   }
   return nullptr;
 }
 
-const ParamInfo* find_param(std::string_view name) noexcept {
-  for (const auto& p : kParams) {
+const ParamInfo* ParamTable::find(std::string_view name) const noexcept {
+  for (const auto& p : params_) {
     if (name == p.name) return &p;
   }
   return nullptr;

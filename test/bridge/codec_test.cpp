@@ -269,7 +269,7 @@ TEST(CanCodec, DecodeFlagsRawValuesOutsideTheDbcRange) {
   EXPECT_NEAR(m.cylinder_pressure_Pa, 40001e3, 1e-3);
   EXPECT_NEAR(m.draft_force_N, 10000.0, 1e-12);
 
-  std::uint8_t status[8] = {0x73, 0, 0, 0, 0, 0, 0, 0};  // controller 3, state 7: not in tables
+  std::uint8_t status[8] = {0x74, 0, 0, 0, 0, 0, 0, 0};  // controller 4, state 7: not in tables
   db::EcuStatus s;
   const codec::DecodeResult rs = db::decode(status, s);
   EXPECT_EQ(rs.out_of_range_signals, db::EcuStatus::kControllerIdMask | db::EcuStatus::kEcuStateMask);

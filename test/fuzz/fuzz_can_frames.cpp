@@ -79,7 +79,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   Setup& s = setup();
   hil::bridge::InMemoryCanBus bus{3, 1024};
   hil::ecu::EcuControllers controllers{s.ecu_cfg, s.tractor};
-  hil::ecu::EcuNode ecu{bus.endpoint(1), controllers.raw,
+  hil::ecu::EcuNode ecu{bus.endpoint(1), controllers.raw, controllers.params,
                         hil::ecu::ecu_node_settings(s.ecu_cfg, s.tractor, db::ControllerId::kSmc, 0.2), 0};
   hil::plant::PlantNode plant{s.assembly.integrator(), bus.endpoint(0), hil::plant::PlantNodeSettings{}, 0};
   hil::bridge::CanBus& tester = bus.endpoint(2);

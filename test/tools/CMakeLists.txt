@@ -92,3 +92,13 @@ add_executable(test_console_lib test_console_lib.cpp)
 target_compile_definitions(test_console_lib PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")
 target_link_libraries(test_console_lib PRIVATE hil_console GTest::gtest_main hil_warnings)
 gtest_discover_tests(test_console_lib PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# Controllers from libraries: bad libraries, the built-ins as a plugin (bit for bit), the ECU's
+# guard (ControllerFault), a plugin's parameters on the bus.
+add_executable(test_plugins test_plugins.cpp)
+target_compile_definitions(test_plugins PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}"
+  HIL_PLUGIN_DIR="$<TARGET_FILE_DIR:faulty_none>" HIL_BUILTINS_PLUGIN="$<TARGET_FILE:hil_builtins>")
+target_link_libraries(test_plugins PRIVATE hil_tools GTest::gtest_main hil_warnings)
+add_dependencies(test_plugins hil_builtins faulty_none faulty_no_get faulty_abi_version faulty_min_max faulty_default
+  faulty_duplicate faulty_create)
+gtest_discover_tests(test_plugins PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

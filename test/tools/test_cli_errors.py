@@ -67,7 +67,7 @@ def main():
         ("plantd period not a whole number of ticks",
          [PLANTD, "--scenario", steady, "--ecu-config", write("ecu_period.toml", sub(ecu, "period_s = 0.01 ", "period_s = 0.0105 ")),
           "--can", "nonexistent0"], 2, "control period 0.010500 s is not a whole number of plant ticks (0.001000 s)"),
-        ("ecud bad controller", [ECUD, "--controller", "lqr", "--can", "nonexistent0"], 105, "lqr not in"),
+        ("ecud bad controller", [ECUD, "--controller", "lqr", "--can", "nonexistent0"], 2, 'unknown controller "lqr"'),
         ("plantd without its CAN interface", [PLANTD, "--scenario", steady, "--can", "nonexistent0"], 1, "nonexistent0"),
         ("soak with a bad duration", ["soak", "--duration", "10x"], 2, "--duration 10x: not a duration"),
         ("soak without its bus", ["soak", "--duration", "5s", "--can", "nonexistent0", "--out",

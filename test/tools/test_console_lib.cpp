@@ -63,17 +63,17 @@ TEST(LiveFault, NoGatewayIsAnswerThree) {
 }
 
 TEST(Params, NamesValuesAndRefusals) {
-  const auto& psi = hil::console::param_named("smc.boundary_layer_psi");
+  const auto& psi = hil::console::param_named(hil::ecu::ParamTable::builtin(), "smc.boundary_layer_psi");
   EXPECT_FLOAT_EQ(hil::console::param_value(psi, "0.25"), 0.25f);
   EXPECT_THROW((void)hil::console::param_value(psi, "0.25x"), ConfigError);
   EXPECT_THROW((void)hil::console::param_value(psi, ""), ConfigError);
   try {
-    (void)hil::console::param_named("smc.nope");
+    (void)hil::console::param_named(hil::ecu::ParamTable::builtin(), "smc.nope");
     FAIL();
   } catch (const ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("smc.boundary_layer_psi"), std::string::npos);  // lists the names
   }
-  const auto& ctl = hil::console::param_named("controller");
+  const auto& ctl = hil::console::param_named(hil::ecu::ParamTable::builtin(), "controller");
   EXPECT_FLOAT_EQ(hil::console::param_value(ctl, "pid"), 2.0f);
   hil::bridge::db::ParamAck ack;
   ack.param_status = hil::bridge::db::ParamStatus::kOutOfRange;

@@ -32,7 +32,7 @@ struct Bench {
   plant::SensorSuite sensors{test::ideal(), session.model().params(), 1};
   plant::OperatingState ecu_tractor = ecu::nominal_tractor(ecu_cfg);
   ecu::EcuControllers controllers{ecu_cfg, ecu_tractor};
-  ecu::EcuNode ecu{bus.endpoint(1), controllers.raw,
+  ecu::EcuNode ecu{bus.endpoint(1), controllers.raw, controllers.params,
                    ecu::ecu_node_settings(ecu_cfg, ecu_tractor, db::ControllerId::kSmc, 0.2), 0};
   bridge::CanBus& tester = bus.endpoint(2);  // a third node: sniffs and injects
   std::int64_t now() { return session.integrator().tick() * kMs; }
@@ -200,31 +200,48 @@ TEST(Nodes, EveryGainIsReadAndWrittenOverParamSetAndRefusedOutOfItsRange) {
   std::uint8_t counter = 0;
   const auto next = [&] { return static_cast<std::uint8_t>(counter++ & 0x0F); };
   int gains = 0;
-  for (const auto& p : ecu::ecu_params()) {
+  int read_only = 0;
+  for (const auto& p : b.controllers.params.all()) {
     if (p.owner == ecu::kNodeOwner) continue;
-    ++gains;
-    const auto id = static_cast<std::uint8_t>(p.id);
-    float* live = b.controllers.raw.at(p.owner)->tunable(p.id);
-    ASSERT_NE(live, nullptr) << p.name;
-    const float before = *live;
+    ecu::ControllerInstance* c = b.controllers.raw.at(p.owner);
+    ASSERT_NE(c, nullptr) << p.name;
+    const auto id = p.id;
+    const auto live = [&] {
+      double v = 0.0;
+      EXPECT_TRUE(c->get(p.index, v)) << p.name;
+      return static_cast<float>(v);
+    };
+    const float before = live();
     auto ack = param_request(b, id, 0.0f, false, next());
     ASSERT_TRUE(ack.has_value()) << p.name;
     EXPECT_EQ(ack->param_status, db::ParamStatus::kAccepted) << p.name;
     EXPECT_EQ(ack->param_value, before) << p.name << ": a read answers the value in effect";
     const auto v = static_cast<float>(p.min + 0.37 * (p.max - p.min));
+    if (!p.live) {
+      // Set at configure time only (ecu.toml): a write is refused, nothing changes.
+      ++read_only;
+      ack = param_request(b, id, v, true, next());
+      ASSERT_TRUE(ack.has_value()) << p.name;
+      EXPECT_EQ(ack->param_status, db::ParamStatus::kReadOnly) << p.name;
+      EXPECT_EQ(ack->param_value, before) << p.name;
+      EXPECT_EQ(live(), before) << p.name;
+      continue;
+    }
+    ++gains;
     ack = param_request(b, id, v, true, next());
     ASSERT_TRUE(ack.has_value()) << p.name;
     EXPECT_EQ(ack->param_status, db::ParamStatus::kAccepted) << p.name;
     EXPECT_EQ(ack->param_value, v) << p.name;
-    EXPECT_EQ(*live, v) << p.name << ": the controller uses the new value";
+    EXPECT_EQ(live(), v) << p.name << ": the controller uses the new value";
     for (const double bad : {p.max * 1.5 + 1.0, p.min - 1.0}) {
       ack = param_request(b, id, static_cast<float>(bad), true, next());
       ASSERT_TRUE(ack.has_value()) << p.name;
       EXPECT_EQ(ack->param_status, db::ParamStatus::kOutOfRange) << p.name << " = " << bad;
       EXPECT_EQ(ack->param_value, v) << p.name << ": a refusal answers the value still in effect";
-      EXPECT_EQ(*live, v) << p.name;
+      EXPECT_EQ(live(), v) << p.name;
     }
   }
+  EXPECT_EQ(read_only, 3 + 5 + 1) << "SMC 3, fuzzy PID 5, PID 1 configure-time parameters";
   EXPECT_EQ(gains, 16) << "SMC 5, fuzzy PID 8, PID 3";
   const auto ack = param_request(b, 99, 1.0f, true, next());
   ASSERT_TRUE(ack.has_value());

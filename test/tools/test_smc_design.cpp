@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "../plant/plant_fixture.hpp"
+#include "hil/ecu/builtins.hpp"
 #include "hil/ecu/design.hpp"
 #include "hil/plant/assembly.hpp"
 
@@ -48,9 +49,11 @@ TEST(SmcDesign, SignConditionsHoldInTheLawAndOnThePlant) {
     auto scenario = test::scenario("steady");
     scenario.soil_k.value = k_soil;
     plant::PlantAssembly s(cfg, scenario, test::ideal(), 1);
-    auto ctrl = ecu::build_controller(bridge::db::ControllerId::kSmc, ecu_cfg, s.operating_state());
-    auto* smc = dynamic_cast<ecu::SlidingModeController*>(ctrl.get());
-    ASSERT_NE(smc, nullptr);
+    // The SMC as the ECU builds it: its parameters from ecu.toml, its calibration from the tractor.
+    const auto values = ecu::controller_parameters(ecu_cfg, ecu::ControllerType::builtin(0));
+    auto ctrl = std::make_unique<ecu::SlidingModeController>(
+        ecu::smc_params(values.data(), ecu::controller_calibration(ecu_cfg, s.operating_state())));
+    auto* smc = ctrl.get();
     auto& integ = s.integrator();
     // Open loop for 1 s: the slip leaves the target.
     for (int i = 0; i < 1000; ++i) (void)integ.step_tick();

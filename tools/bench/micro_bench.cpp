@@ -8,6 +8,7 @@
 
 #include "hil/bridge/frame_codec.hpp"
 #include "hil/bridge/udp_can_bus.hpp"
+#include "hil/ecu/builtins.hpp"
 #include "hil/ecu/design.hpp"
 #include "hil/plant/assembly.hpp"
 #include "hil/plant/config.hpp"
@@ -70,21 +71,71 @@ void bm_tick_across_soil_step(benchmark::State& state) {
 }
 BENCHMARK(bm_tick_across_soil_step)->Unit(benchmark::kMicrosecond);
 
-void bm_controller_update(benchmark::State& state) {
-  const auto ecu_cfg = ecu::load_ecu_config(config_dir() / "ecu.toml");
-  const auto op = ecu::nominal_tractor(ecu_cfg);
-  ecu::EcuControllers controllers(ecu_cfg, op);
-  ecu::SlipController& c = *controllers.raw[static_cast<std::size_t>(state.range(0))];
+// One control period of a built-in controller as the ECU calls it: through its descriptor of the
+// controller ABI (ControllerInstance::step: the inputs struct, a function pointer, the adapter), and
+// the same C++ object through its virtual update() as the ECU called it before the ABI. The
+// difference is the ABI's cost per period.
+struct ControllerFixture {
+  ecu::EcuConfig cfg = ecu::load_ecu_config(config_dir() / "ecu.toml");
+  plant::OperatingState op = ecu::nominal_tractor(cfg);
+  hil_calibration cal = ecu::controller_calibration(cfg, op);
+};
+
+std::unique_ptr<ecu::SlipController> virtual_controller(std::size_t slot, const ControllerFixture& f) {
+  const auto v = ecu::controller_parameters(f.cfg, ecu::ControllerType::builtin(slot));
+  if (slot == 0) return std::make_unique<ecu::SlidingModeController>(ecu::smc_params(v.data(), f.cal));
+  if (slot == 1) return std::make_unique<ecu::FuzzyPidController>(ecu::fuzzy_pid_params(v.data(), f.cal));
+  return std::make_unique<ecu::PidController>(ecu::pid_params(v.data(), f.cal));
+}
+
+float moving_slip(float& t) {
+  const float slip = 0.2F + 0.02F * (t - static_cast<float>(static_cast<int>(t)));
+  t += 0.013F;
+  return slip;
+}
+
+void bm_controller_step_abi(benchmark::State& state) {
+  const ControllerFixture f;
+  ecu::EcuControllers controllers(f.cfg, f.op);
+  ecu::ControllerInstance& c = *controllers.raw[static_cast<std::size_t>(state.range(0))];
+  hil_controller_inputs in{};
+  in.period_s = 0.01F;
+  in.target_slip = 0.2F;
+  in.ecu_state = HIL_ECU_RUN;
+  in.ground_speed_mps = 1.9F;
+  in.theoretical_speed_mps = 2.4F;
+  in.depth_m = 0.25F;
+  in.stroke_m = 0.09F;
+  in.pressure_Pa = 9e6F;
+  in.draft_N = 8000.F;
+  in.vertical_force_N = 1000.F;
+  in.drive_force_N = 9000.F;
+  in.rear_axle_load_N = 60000.F;
+  in.front_axle_load_N = 30000.F;
+  hil_controller_outputs out{};
+  float t = 0.0F;
+  for (auto _ : state) {
+    in.slip = moving_slip(t);
+    benchmark::DoNotOptimize(c.step(in, out));
+    benchmark::DoNotOptimize(out.valve_V);
+  }
+  state.SetLabel(std::string(c.type().name()) + " through the controller ABI");
+}
+BENCHMARK(bm_controller_step_abi)->DenseRange(0, 2);
+
+void bm_controller_update_virtual(benchmark::State& state) {
+  const ControllerFixture f;
+  const auto c = virtual_controller(static_cast<std::size_t>(state.range(0)), f);
   ecu::SensorSignals in{0.21F, 1.9F, 2.4F, 0.25F, 0.09F, 9e6F, 8000.F, 1000.F, 9000.F, 60000.F, 30000.F};
   float t = 0.0F;
   for (auto _ : state) {
-    in.slip = 0.2F + 0.02F * (t - static_cast<float>(static_cast<int>(t)));  // a moving input
-    t += 0.013F;
-    benchmark::DoNotOptimize(c.update(in, 0.2F));
+    in.slip = moving_slip(t);
+    benchmark::DoNotOptimize(c->update(in, 0.2F));
+    benchmark::DoNotOptimize(c->telemetry());
   }
-  state.SetLabel(c.name());
+  state.SetLabel(std::string(c->name()) + " through a C++ virtual call");
 }
-BENCHMARK(bm_controller_update)->DenseRange(0, static_cast<int>(bridge::kControllerCount) - 1);
+BENCHMARK(bm_controller_update_virtual)->DenseRange(0, 2);
 
 void bm_frame_encode(benchmark::State& state) {
   bridge::db::SpeedSensors m;

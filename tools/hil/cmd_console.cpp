@@ -44,6 +44,9 @@ void add_console_command(CLI::App& app) {
   cmd->add_option("--scenarios", o->scenarios, "the scenarios offered to start a run")->capture_default_str();
   cmd->add_option("--faults", o->faults, "the fault catalogue offered")->capture_default_str();
   cmd->add_option("--out", o->out, "where runs started from the console go")->capture_default_str();
+  cmd->add_option("--controller", o->controller,
+                  "a controller library the bench runs or may run (plugin:PATH[#NAME]): offered for runs, its "
+                  "parameters in the table");
   cmd->add_option("--param-timeout", o->param_timeout_s, "seconds to wait for the ECU's ParamAck")
       ->check(CLI::Range(0.01, 60.0))
       ->capture_default_str();

@@ -5,7 +5,6 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
-#include "hil/bridge/controllers.hpp"
 #include "hil/bridge/records.hpp"
 #include "hil/tools/offline.hpp"
 #include "hil/tools/report.hpp"
@@ -27,9 +26,7 @@ void add_offline_command(CLI::App& app) {
   cmd->add_option("--config", o->plant, "plant parameter file")->capture_default_str();
   cmd->add_option("--ecu-config", o->ecu, "controller tuning file")->capture_default_str();
   cmd->add_option("--scenario", o->scenario, "scenario file")->required();
-  cmd->add_option("--controller", o->controller, "smc | fuzzy-pid | pid")
-      ->check(CLI::IsMember(bridge::controller_names()))
-      ->capture_default_str();
+  cmd->add_option("--controller", o->controller, kControllerHelp)->capture_default_str();
   cmd->add_option("--csv", o->csv, "write the control-period series (the plant records) here");
   cmd->add_option("--lcm-log", o->lcm_log, "write the telemetry (the daemons' LCM messages) to this LCM log");
   cmd->add_option("--lcm-url", o->lcm_url,
@@ -61,13 +58,22 @@ void add_offline_command(CLI::App& app) {
     }
     std::fprintf(stderr,
                  "hil offline: %s with %s, profile %s, seed %llu: %.1f s simulated in %.3f s CPU (%.0fx real time); "
-                 "CVODE %lld steps, %lld RHS, %lld Jacobians, %lld re-inits (%lld for early input changes)\n",
-                 r.scenario.c_str(), r.controller.c_str(), r.profile.c_str(), static_cast<unsigned long long>(r.seed),
+                 "CVODE %lld steps, %lld RHS, %lld Jacobians, %lld re-inits (%lld for early input changes); "
+                 "controller step %.2f us worst (CPU)\n",
+                 r.scenario.c_str(), r.controller_origin.c_str(), r.profile.c_str(), static_cast<unsigned long long>(r.seed),
                  r.plant.simulated_s, r.cpu_s, r.plant.simulated_s / r.cpu_s,
                  static_cast<long long>(r.plant.work.steps), static_cast<long long>(r.plant.work.rhs_evals),
                  static_cast<long long>(r.plant.work.jacobian_evals), static_cast<long long>(r.plant.work.reinits),
-                 static_cast<long long>(r.plant.work.input_restarts));
-    throw CommandResult{r.plant.counters.failed_ticks == 0 ? 0 : 3};
+                 static_cast<long long>(r.plant.work.input_restarts),
+                 static_cast<double>(r.ecu_step_timing.max_ns) * 1e-3);
+    if (r.ecu_controller_faults != 0) {
+      std::fprintf(stderr,
+                   "hil offline: the ECU's controller guard tripped %llu time(s) (%s: %s): safe state, valve neutral "
+                   "(docs/controllers.md)\n",
+                   static_cast<unsigned long long>(r.ecu_controller_faults), r.controller_origin.c_str(),
+                   ecu::to_string(r.ecu_controller_fault_cause));
+    }
+    throw CommandResult{r.plant.counters.failed_ticks == 0 && r.ecu_controller_faults == 0 ? 0 : 3};
   });
 }
 

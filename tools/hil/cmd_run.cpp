@@ -23,7 +23,7 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
-#include "hil/bridge/controllers.hpp"
+#include "hil/ecu/design.hpp"
 #include "hil/bridge/fault_bus.hpp"
 #include "hil/bridge/open_bus.hpp"
 #include "hil/bridge/records.hpp"
@@ -178,8 +178,7 @@ void add_run_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("run", "HIL run: plantd and ecud as separate processes on a CAN bus");
   cmd->add_option("--can", o->can, std::string(bridge::kBusSpecHelp) + "; can0 with a real ECU")->capture_default_str();
   cmd->add_option("--scenario", o->scenario, "scenario file")->required();
-  cmd->add_option("--controller", o->controller, "smc | fuzzy-pid | pid")
-      ->check(CLI::IsMember(bridge::controller_names()))
+  cmd->add_option("--controller", o->controller, kControllerHelp)
       ->capture_default_str();
   cmd->add_option("--ecu-can", o->ecu_can,
                   "run ecud on this bus and join it to --can through the fault gateway (hil-gatewayd), which applies "
@@ -210,6 +209,12 @@ void add_run_command(CLI::App& app) {
     auto scenario = plant::load_scenario(o->scenario);
     const auto plant_cfg = plant::load_plant_config(o->plant);
     const auto ecu_cfg = ecu::load_ecu_config(o->ecu);
+    // The controller, its library and parameters checked (and created once) before a daemon starts;
+    // the daemons get its canonical name (an absolute library path).
+    const auto type = ecu::ControllerType::resolve(o->controller);
+    (void)ecu::EcuControllers(ecu_cfg, ecu::nominal_tractor(ecu_cfg), type.is_plugin() ? &type : nullptr);
+    o->controller = type.canonical_spec();
+    const std::string controller_name(type.name());
     (void)plant::ticks_per_period(ecu_cfg.period_s, plant_cfg.integrator.tick_s);
     (void)runtime::parse_overrun_policy(o->overrun);
     const auto profile = load_bench_profile(o->bench);
@@ -238,7 +243,7 @@ void add_run_command(CLI::App& app) {
                    o->controller.c_str());
       throw CommandResult{3};
     }
-    const fs::path dir = make_run_folder(o->out, scenario.name + "-" + o->controller);
+    const fs::path dir = make_run_folder(o->out, scenario.name + "-" + controller_name);
     copy_inputs(scenario, o->plant, o->ecu, dir);
     fs::copy_file(profile.path, dir / "profile.toml", fs::copy_options::overwrite_existing);
     if (fs::weakly_canonical(ecu_cfg.tractor_file) != fs::weakly_canonical(o->plant)) {
@@ -534,12 +539,12 @@ void add_run_command(CLI::App& app) {
       m = tools::compute_metrics(series, plant::signal_edges(soil, scenario.duration_s),
                                  plant::signal_edges(target, scenario.duration_s), tools::MetricsSettings{});
     }
-    const auto json = tools::metrics_json(m, o->controller, scenario.name);
+    const auto json = tools::metrics_json(m, controller_name, scenario.name);
     runtime::write_json_file(dir / "metrics.json", json);
     if (o->json) {
       std::printf("%s\n", json.dump().c_str());
     } else {
-      tools::print_metrics_table(stdout, {{o->controller + (o->lockstep ? " (HIL lockstep)" : " (HIL real time)"), m}});
+      tools::print_metrics_table(stdout, {{controller_name + (o->lockstep ? " (HIL lockstep)" : " (HIL real time)"), m}});
     }
     if (runtime::stop_requested()) throw CommandResult{kExitInterrupted};
     // A daemon the scenario killed ends with SIGKILL; that is the test, not a failure.

@@ -43,7 +43,7 @@ ParamClient open_client(const std::string& can, double timeout_s) {
 }
 
 void print_value(const ecu::ParamInfo& p, float v, const char* note) {
-  std::printf("%s = %.7g %s%s\n", p.name, static_cast<double>(v), p.unit, note);
+  std::printf("%s = %.7g %s%s\n", p.name.c_str(), static_cast<double>(v), p.unit.c_str(), note);
 }
 
 struct ParamOptions {
@@ -52,10 +52,19 @@ struct ParamOptions {
   double timeout_s = 1.0;
   std::vector<std::string> args;
   bool all = false;
+  std::string controller;  // the ECU's plugin, for its parameter table (names, units, ranges)
+  // The ECU's parameter table as this tool knows it: the built-ins', and the plugin's if named.
+  [[nodiscard]] ecu::ParamTable table() const {
+    if (controller.empty()) return ecu::ParamTable::builtin();
+    const auto type = ecu::ControllerType::resolve(controller);
+    return ecu::ParamTable::for_controller(type.is_plugin() ? &type : nullptr);
+  }
 };
 
 void add_bus_options(CLI::App* cmd, ParamOptions& o) {
   cmd->add_option("--can", o.can, bridge::kBusSpecHelp)->capture_default_str();
+  cmd->add_option("--controller", o.controller,
+                  "the plugin the ECU runs (plugin:PATH[#NAME]): its parameters' names, units and ranges");
   cmd->add_option("--timeout", o.timeout_s, "seconds to wait for the ECU's answer")
       ->check(CLI::Range(0.01, 60.0))
       ->capture_default_str();
@@ -73,10 +82,11 @@ void add_set_get_commands(CLI::App& app) {
     cmd->add_option("assignments", o->args, "NAME=VALUE (names: hil get --all)")->required();
     cmd->callback([o] {
       std::vector<std::pair<const ecu::ParamInfo*, float>> todo;  // every argument checked before one is sent
+      const auto table = o->table();
       for (const auto& a : o->args) {
         const auto eq = a.find('=');
         if (eq == std::string::npos || eq == 0) throw runtime::ConfigError("\"" + a + "\": expected NAME=VALUE");
-        const auto& p = param_named(a.substr(0, eq));
+        const auto& p = param_named(table, a.substr(0, eq));
         todo.emplace_back(&p, param_value(p, a.substr(eq + 1)));
       }
       auto client = open_client(o->can, o->timeout_s);
@@ -99,19 +109,19 @@ void add_set_get_commands(CLI::App& app) {
         const auto ack = client.request(*p, true, v);
         if (!ack) {
           std::fprintf(stderr, "hil set: no answer to %s from an ECU on %s within %.2f s (is ecud running there?)\n",
-                       p->name, o->can.c_str(), o->timeout_s);
+                       p->name.c_str(), o->can.c_str(), o->timeout_s);
           throw CommandResult{3};
         }
         char what[128];
-        std::snprintf(what, sizeof what, "set %s=%.7g: ", p->name, static_cast<double>(v));
+        std::snprintf(what, sizeof what, "set %s=%.7g: ", p->name.c_str(), static_cast<double>(v));
         if (ack->param_status == db::ParamStatus::kAccepted) {
           print_value(*p, ack->param_value, " (accepted)");
           char val[64];
-          std::snprintf(val, sizeof val, "accepted (%.7g %s)", static_cast<double>(ack->param_value), p->unit);
+          std::snprintf(val, sizeof val, "accepted (%.7g %s)", static_cast<double>(ack->param_value), p->unit.c_str());
           note(std::string(what) + val, ack->param_value);
         } else {
           const auto why = console::refusal_text(*p, *ack);
-          std::fprintf(stderr, "hil set: %s = %g refused: %s\n", p->name, static_cast<double>(v), why.c_str());
+          std::fprintf(stderr, "hil set: %s = %g refused: %s\n", p->name.c_str(), static_cast<double>(v), why.c_str());
           note(std::string(what) + "refused: " + why, ack->param_value);
           rc = 2;
         }
@@ -127,10 +137,11 @@ void add_set_get_commands(CLI::App& app) {
     cmd->add_flag("--all", o->all, "every parameter, with its unit and range");
     cmd->callback([o] {
       std::vector<const ecu::ParamInfo*> todo;
+      const auto table = o->table();
       if (o->all) {
-        for (const auto& p : ecu::ecu_params()) todo.push_back(&p);
+        for (const auto& p : table.all()) todo.push_back(&p);
       }
-      for (const auto& n : o->args) todo.push_back(&param_named(n));
+      for (const auto& n : o->args) todo.push_back(&param_named(table, n));
       if (todo.empty()) throw runtime::ConfigError("hil get: name a parameter, or --all");
       auto client = open_client(o->can, o->timeout_s);
       int rc = 0;
@@ -138,16 +149,16 @@ void add_set_get_commands(CLI::App& app) {
         const auto ack = client.request(*p, false, 0.0f);
         if (!ack) {
           std::fprintf(stderr, "hil get: no answer to %s from an ECU on %s within %.2f s (is ecud running there?)\n",
-                       p->name, o->can.c_str(), o->timeout_s);
+                       p->name.c_str(), o->can.c_str(), o->timeout_s);
           throw CommandResult{3};
         }
         if (ack->param_status != db::ParamStatus::kAccepted) {
-          std::fprintf(stderr, "hil get: %s: %s\n", p->name, console::status_reason(ack->param_status));
+          std::fprintf(stderr, "hil get: %s: %s\n", p->name.c_str(), console::status_reason(ack->param_status));
           rc = 2;
           continue;
         }
         char range[96];
-        std::snprintf(range, sizeof range, "   [%g, %g] %s", p->min, p->max, p->description);
+        std::snprintf(range, sizeof range, "   [%g, %g] %s", p->min, p->max, p->description.c_str());
         print_value(*p, ack->param_value, o->all ? range : "");
       }
       throw CommandResult{rc};

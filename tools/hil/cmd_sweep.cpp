@@ -11,7 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
-#include "hil/bridge/controllers.hpp"
+#include "hil/ecu/controller_abi.hpp"
 #include "hil/runtime/toml_reader.hpp"
 #include "hil/tools/batch.hpp"
 
@@ -74,8 +74,7 @@ void add_sweep_command(CLI::App& app) {
   cmd->add_option("--config", o->plant, "plant parameter file")->capture_default_str();
   cmd->add_option("--ecu-config", o->ecu, "controller tuning file")->capture_default_str();
   cmd->add_option("--scenario", o->scenarios, "scenario file(s)");
-  cmd->add_option("--controller", o->controllers, "smc | fuzzy-pid | pid (repeatable: one row each)")
-      ->check(CLI::IsMember(bridge::controller_names()))
+  cmd->add_option("--controller", o->controllers, std::string(kControllerHelp) + " (repeatable: one row each)")
       ->capture_default_str();
   cmd->add_option("--set", o->sets, "section.key=v1,v2,... (repeatable: the grid is their product)");
   add_bench_options(cmd, o->bench);
@@ -106,8 +105,11 @@ void add_sweep_command(CLI::App& app) {
       }
       std::set<std::string> rows;
       for (const auto& c : o->controllers) {
-        if (!rows.insert(c).second) continue;
-        spec.rows.push_back({c, c, std::filesystem::absolute(o->ecu)});
+        // A row per controller, labelled with its name (a plugin's: its descriptor's).
+        const auto type = ecu::ControllerType::resolve(c);
+        const std::string label(type.name());
+        if (!rows.insert(label).second) continue;
+        spec.rows.push_back({label, type.canonical_spec(), std::filesystem::absolute(o->ecu)});
       }
       for (const auto& s : o->sets) spec.grid.push_back(parse_sweep_axis(s));
     }

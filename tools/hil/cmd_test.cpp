@@ -17,6 +17,7 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
+#include "hil/ecu/controller_abi.hpp"
 #include "hil/bridge/candump.hpp"
 #include "hil/bridge/open_bus.hpp"
 #include "hil/bridge/records.hpp"
@@ -38,6 +39,7 @@ struct Options {
   std::string mode, junit, out = "test-results", plant, ecu;
   std::string can = "vcan0", ecu_can;
   bool quiet = false;
+  std::string controller;  // --controller: every case's
 };
 
 void write_candump(const fs::path& path, const std::vector<bridge::TappedFrame>& tap) {
@@ -157,10 +159,16 @@ void add_test_command(CLI::App& app) {
                   "the ECU's bus for cases with bus faults: the fault gateway joins the two (e.g. vcan1)");
   cmd->add_option("--config", o->plant, "plant parameter file")->capture_default_str();
   cmd->add_option("--ecu-config", o->ecu, "controller tuning file")->capture_default_str();
+  cmd->add_option("--controller", o->controller,
+                  std::string("run every case with this controller instead of its own: ") + kControllerHelp);
   cmd->callback([o] {
     // Every case is read first: a broken one fails the command before anything runs.
     std::vector<tools::TestCase> cases;
     for (const auto& p : o->cases) cases.push_back(tools::load_test_case(p));
+    if (!o->controller.empty()) {
+      const std::string spec = ecu::ControllerType::resolve(o->controller).canonical_spec();
+      for (auto& c : cases) c.controller = spec;
+    }
     std::vector<tools::CaseResult> results;
     for (const auto& c : cases) {
       std::vector<tools::TestMode> modes = c.modes;

@@ -17,6 +17,10 @@ struct CommandResult {
   int code;
 };
 
+// What --controller takes on every command (checked when the command runs: a bad plugin exits 2).
+inline constexpr const char* kControllerHelp =
+    "smc | fuzzy-pid | pid | plugin:PATH[#NAME] (a controller library, docs/controllers.md)";
+
 // --profile and --seed, the same on every command that runs the plant.
 struct BenchOptions {
   std::string profile = "bench";

@@ -118,6 +118,16 @@ struct Console::Impl {
   bool replay = false;
   std::vector<std::string> scenarios;
   std::vector<CatalogueFault> faults;
+  // The ECU's controllers as this console knows them: the built-ins and --controller's plugin.
+  std::optional<ecu::ControllerType> plugin;
+  ecu::ParamTable table = ecu::ParamTable::builtin();
+  std::vector<std::string> controller_names = bridge::controller_names();
+  // The name of the controller in slot `id` (the plugin's if it has one), or "?".
+  [[nodiscard]] std::string controller_name(int id) const {
+    if (id >= 0 && static_cast<std::size_t>(id) < bridge::kControllerCount) return bridge::controller_names()[static_cast<std::size_t>(id)];
+    if (id == static_cast<int>(ecu::kPluginSlot)) return plugin ? std::string(plugin->name()) : "plugin";
+    return "?";
+  }
 
   // Telemetry, as it arrives (the feed thread) and as it is sent (the publisher thread).
   std::mutex state_mu;
@@ -327,12 +337,12 @@ struct Console::Impl {
         for (int b = 0; b < 8; ++b) {
           if ((static_cast<unsigned>(ecu->fault_flags) >> b & 1U) != 0) flags.push_back(kFaultFlagBits[b]);
         }
-        const auto& names = bridge::controller_names();
         j["ecu"] =
             Json{{"state", ecu->state >= 0 && ecu->state < 3 ? kEcuStates[ecu->state] : "?"},
-                 {"controller", ecu->controller_id >= 0 && static_cast<std::size_t>(ecu->controller_id) < names.size()
-                                    ? names[static_cast<std::size_t>(ecu->controller_id)]
-                                    : std::string("?")},
+                 {"controller", controller_name(ecu->controller_id)},
+                 {"controller_fault", ecu->controller_fault != 0 ? ecu::to_string(static_cast<ecu::ControllerFaultCause>(
+                                                                       ecu->controller_fault))
+                                                                 : ""},
                  {"enabled", ecu->enabled != 0},
                  {"fault_flags", flags},
                  {"periods_in_safe", ecu->periods_in_safe},
@@ -364,7 +374,7 @@ struct Console::Impl {
 
   std::string hello_message() {
     Json plist = Json::array();
-    for (const auto& p : ecu::ecu_params()) {
+    for (const auto& p : table.all()) {
       plist.push_back(Json{{"name", p.name},
                            {"unit", p.unit},
                            {"min", p.min},
@@ -379,7 +389,7 @@ struct Console::Impl {
                 {"write", o.write && !replay},
                 {"source", replay ? o.replay.string() : o.lcm_url},
                 {"params", plist},
-                {"controllers", bridge::controller_names()},
+                {"controllers", controller_names},
                 {"scenarios", scenarios},
                 {"faults", fl},
                 {"run", run_json()}}
@@ -453,7 +463,7 @@ struct Console::Impl {
   }
 
   Json handle_param(const Json& req, bool write) {
-    const auto& p = param_named(str(req, "name"));
+    const auto& p = param_named(table, str(req, "name"));
     float value = 0.0f;
     if (write) {
       const auto it = req.find("value");
@@ -471,8 +481,8 @@ struct Console::Impl {
       bus = params->bus();
     }
     char what[160];
-    std::snprintf(what, sizeof what, "%s %s=%.7g", write ? "set" : "get", p.name, static_cast<double>(value));
-    if (!write) std::snprintf(what, sizeof what, "get %s", p.name);
+    std::snprintf(what, sizeof what, "%s %s=%.7g", write ? "set" : "get", p.name.c_str(), static_cast<double>(value));
+    if (!write) std::snprintf(what, sizeof what, "get %s", p.name.c_str());
     if (!ack) {
       const std::string t = std::string(what) + ": no answer from an ECU on " + bus + " (is ecud running there?)";
       if (write) action(t, NAN);
@@ -483,7 +493,7 @@ struct Console::Impl {
     }
     const bool ok = ack->param_status == bridge::db::ParamStatus::kAccepted;
     char val[64];
-    std::snprintf(val, sizeof val, "%.7g %s", static_cast<double>(ack->param_value), p.unit);
+    std::snprintf(val, sizeof val, "%.7g %s", static_cast<double>(ack->param_value), p.unit.c_str());
     const std::string t =
         std::string(what) + ": " + (ok ? std::string("accepted (") + val + ")" : "refused: " + refusal_text(p, *ack));
     if (write) action(t, ack->param_value);
@@ -501,10 +511,11 @@ struct Console::Impl {
       return reply(req, false, "no scenario \"" + scenario + "\" in " + o.scenarios.string());
     }
     const auto controller = req.contains("controller") ? str(req, "controller") : std::string("smc");
-    const auto& names = bridge::controller_names();
-    if (std::find(names.begin(), names.end(), controller) == names.end()) {
+    if (std::find(controller_names.begin(), controller_names.end(), controller) == controller_names.end()) {
       return reply(req, false, "no controller \"" + controller + "\"");
     }
+    // The plugin runs as what --controller named (its library, by absolute path).
+    const std::string spec = plugin && controller == plugin->name() ? plugin->canonical_spec() : controller;
     double duration = 0.0;
     if (const auto it = req.find("duration_s"); it != req.end() && !it->is_null()) {
       if (!it->is_number() || !(it->get<double>() > 0.0) || it->get<double>() > 86400.0) {
@@ -519,7 +530,7 @@ struct Console::Impl {
       folder = o.out / (fs::path(scenario).stem().string() + "-" + controller + "-" + timestamp());
       std::vector<std::string> argv = {
           o.hil.string(), "run",      "--can", o.can,           "--scenario", (o.scenarios / scenario).string(),
-          "--controller", controller, "--out", folder.string(), "--lcm-url",  o.lcm_url};
+          "--controller", spec,       "--out", folder.string(), "--lcm-url",  o.lcm_url};
       if (!o.ecu_can.empty()) argv.insert(argv.end(), {"--ecu-can", o.ecu_can});
       if (duration > 0) argv.insert(argv.end(), {"--duration", std::to_string(duration)});
       fs::create_directories(o.out);
@@ -686,6 +697,11 @@ Console::Console(ConsoleOptions options) : impl_(std::make_unique<Impl>()) {
   auto& s = *impl_;
   s.o = std::move(options);
   s.replay = !s.o.replay.empty();
+  if (!s.o.controller.empty()) {
+    s.plugin = ecu::ControllerType::resolve(s.o.controller);
+    s.table = ecu::ParamTable::for_controller(s.plugin->is_plugin() ? &*s.plugin : nullptr);
+    if (s.plugin->is_plugin()) s.controller_names.emplace_back(s.plugin->name());
+  }
   if (s.replay) {
     if (fs::is_directory(s.o.replay)) s.o.replay /= "telemetry.lcm";
     if (!fs::is_regular_file(s.o.replay)) throw std::runtime_error(s.o.replay.string() + ": no such LCM log to replay");

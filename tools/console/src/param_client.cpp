@@ -13,24 +13,25 @@ namespace hil::console {
 
 namespace db = bridge::db;
 
-const ecu::ParamInfo& param_named(const std::string& name) {
-  if (const auto* p = ecu::find_param(name)) return *p;
+const ecu::ParamInfo& param_named(const ecu::ParamTable& table, const std::string& name) {
+  if (const auto* p = table.find(name)) return *p;
   std::string known;
-  for (const auto& p : ecu::ecu_params()) known += std::string(known.empty() ? "" : ", ") + p.name;
+  for (const auto& p : table.all()) known += std::string(known.empty() ? "" : ", ") + p.name;
   throw runtime::ConfigError("\"" + name + "\" is no ECU parameter; the parameters: " + known);
 }
 
 float param_value(const ecu::ParamInfo& p, const std::string& text) {
-  if (p.id == ecu::ParamId::kControllerSelect) {
+  if (p.id == static_cast<std::uint8_t>(ecu::ParamId::kControllerSelect)) {
     const auto& names = bridge::controller_names();
     for (std::size_t i = 0; i < names.size(); ++i) {
       if (text == names[i]) return static_cast<float>(i);
     }
+    if (text == "plugin") return static_cast<float>(ecu::kPluginSlot);
   }
   char* end = nullptr;
   const double v = std::strtod(text.c_str(), &end);
   if (text.empty() || end == nullptr || *end != '\0') {
-    throw runtime::ConfigError(std::string(p.name) + "=" + text + ": \"" + text + "\" is not a number");
+    throw runtime::ConfigError(p.name + "=" + text + ": \"" + text + "\" is not a number");
   }
   return static_cast<float>(v);
 }
@@ -54,11 +55,11 @@ const char* status_reason(db::ParamStatus s) noexcept {
 std::string refusal_text(const ecu::ParamInfo& p, const db::ParamAck& ack) {
   char buf[256];
   if (ack.param_status == db::ParamStatus::kOutOfRange) {
-    std::snprintf(buf, sizeof buf, "out of range [%g, %g] %s (%s); in effect: %.7g %s", p.min, p.max, p.unit,
-                  p.description, static_cast<double>(ack.param_value), p.unit);
+    std::snprintf(buf, sizeof buf, "out of range [%g, %g] %s (%s); in effect: %.7g %s", p.min, p.max, p.unit.c_str(),
+                  p.description.c_str(), static_cast<double>(ack.param_value), p.unit.c_str());
   } else {
     std::snprintf(buf, sizeof buf, "%s; in effect: %.7g %s", status_reason(ack.param_status),
-                  static_cast<double>(ack.param_value), p.unit);
+                  static_cast<double>(ack.param_value), p.unit.c_str());
   }
   return buf;
 }
@@ -78,7 +79,7 @@ ParamClient::~ParamClient() = default;
 std::optional<db::ParamAck> ParamClient::request(const ecu::ParamInfo& p, bool write, float value) {
   for (int attempt = 0; attempt < 3; ++attempt) {
     db::ParamSet req;
-    req.param_id = static_cast<std::uint8_t>(p.id);
+    req.param_id = p.id;
     req.param_value = value;
     req.param_operation = write ? db::ParamOperation::kWrite : db::ParamOperation::kRead;
     bridge::CanFrame f{};

@@ -18,7 +18,8 @@
 
 #include <sys/wait.h>
 
-#include "hil/bridge/controllers.hpp"
+#include "hil/ecu/design.hpp"
+#include "hil/tools/paper_config.hpp"
 #include "hil/bridge/records.hpp"
 #include "hil/runtime/clock.hpp"
 #include "hil/runtime/output.hpp"
@@ -257,7 +258,7 @@ BatchSpec load_batch(const fs::path& path) {
     for (const auto& label : t.keys()) {
       check_id_part(t, label, "controller row");
       auto r = t.section(label);
-      BatchSpec::Row row{label, r.string("controller", bridge::controller_names(), "controller of this row"), {}};
+      BatchSpec::Row row{label, row_controller(r, path), {}};
       row.ecu_config = r.has("ecu_config") ? relative_to(path, r.any_string("ecu_config", "tuning file"))
                                            : runtime::default_config_dir() / "ecu.toml";
       r.finish();
@@ -354,10 +355,17 @@ BatchContext::BatchContext(BatchSpec spec) : spec_(std::move(spec)) {
       rest /= a.values.size();
     }
   }
+  // Every row's controller resolved (a plugin's library loaded and checked) and its parameters at
+  // every point checked, before a run starts.
+  std::vector<std::string> controller_bytes;
   for (const auto& row : spec_.rows) {
+    const auto type = ecu::ControllerType::resolve(row.controller);
     for (std::size_t p = 0; p < points_; ++p) {
       ecu_.push_back(ecu::load_ecu_config(row.ecu_config, nullptr, &point_overrides[p]));
+      ecu::check_controllers(ecu_.back(), type.is_plugin() ? &type : nullptr);
     }
+    // A rebuilt plugin is another controller: its bytes are in the run keys.
+    controller_bytes.push_back(type.is_plugin() ? file_bytes(type.library()) : std::string());
   }
   // What every run depends on besides its own settings.
   Hash common;
@@ -400,6 +408,7 @@ BatchContext::BatchContext(BatchSpec spec) : spec_(std::move(spec)) {
           h.add(scenario_bytes[s]);
           h.add(ecu_bytes[r]);
           h.add(spec_.rows[r].controller);
+          h.add(controller_bytes[r]);
           for (const auto& [key, value] : run.overrides) {
             h.add(key);
             h.add_number(value);

@@ -3,7 +3,6 @@
 #include <memory>
 #include <optional>
 
-#include "hil/bridge/controllers.hpp"
 #include "hil/bridge/fault_bus.hpp"
 #include "hil/bridge/in_memory_can_bus.hpp"
 #include "hil/ecu/design.hpp"
@@ -18,10 +17,11 @@ namespace {
 
 // One ECU process: its controllers, node and task (a restart builds a new one: a fresh start).
 struct EcuInstance {
-  EcuInstance(const ecu::EcuConfig& cfg, const plant::OperatingState& tractor, const ecu::EcuNodeSettings& settings,
-              bridge::CanBus& bus, std::int64_t start_ns, bridge::TelemetryPublisher* pub)
-      : controllers(cfg, tractor),
-        node(bus, controllers.raw, settings, start_ns),
+  EcuInstance(const ecu::EcuConfig& cfg, const plant::OperatingState& tractor, const ecu::ControllerType* plugin,
+              const ecu::EcuNodeSettings& settings, bridge::CanBus& bus, std::int64_t start_ns,
+              bridge::TelemetryPublisher* pub)
+      : controllers(cfg, tractor, plugin),
+        node(bus, controllers.raw, controllers.params, settings, start_ns),
         task(node, bus, std::llround(cfg.period_s * 1e9), pub) {}
   ecu::EcuControllers controllers;
   ecu::EcuNode node;
@@ -32,13 +32,14 @@ struct EcuInstance {
 // ecud: killed at a time (its frames are no longer read), restarted (a new instance).
 class EcuPeer final : public plant::InProcessPeer {
  public:
-  EcuPeer(const ecu::EcuConfig& cfg, const plant::OperatingState& tractor, const ecu::EcuNodeSettings& settings,
-          bridge::CanBus& bus, bridge::TelemetryPublisher* pub, const std::vector<bridge::FaultSpec>& faults)
-      : cfg_(cfg), tractor_(tractor), settings_(settings), bus_(bus), pub_(pub) {
+  EcuPeer(const ecu::EcuConfig& cfg, const plant::OperatingState& tractor, const ecu::ControllerType* plugin,
+          const ecu::EcuNodeSettings& settings, bridge::CanBus& bus, bridge::TelemetryPublisher* pub,
+          const std::vector<bridge::FaultSpec>& faults)
+      : cfg_(cfg), tractor_(tractor), plugin_(plugin), settings_(settings), bus_(bus), pub_(pub) {
     for (const auto& f : faults) {
       if (f.layer() == bridge::FaultLayer::kProcess && f.process == bridge::ProcessTarget::kEcud) down_.push_back(f);
     }
-    ecu_ = std::make_unique<EcuInstance>(cfg_, tractor_, settings_, bus_, 0, pub_);
+    ecu_ = std::make_unique<EcuInstance>(cfg_, tractor_, plugin_, settings_, bus_, 0, pub_);
   }
   void run_pending(std::int64_t now_ns) noexcept override {
     bool dead = false;
@@ -46,6 +47,7 @@ class EcuPeer final : public plant::InProcessPeer {
     if (dead) {
       if (ecu_) {
         ended_periods_in_safe_ += ecu_->node.counters().periods_in_safe;
+        ended_controller_faults_ += ecu_->node.counters().controller_faults;
         ecu_.reset();
       }
       bridge::CanFrame fr{};
@@ -54,22 +56,34 @@ class EcuPeer final : public plant::InProcessPeer {
       }  // nobody reads: the frames are gone when a new process opens the bus
       return;
     }
-    if (!ecu_) ecu_ = std::make_unique<EcuInstance>(cfg_, tractor_, settings_, bus_, now_ns, pub_);
+    if (!ecu_) ecu_ = std::make_unique<EcuInstance>(cfg_, tractor_, plugin_, settings_, bus_, now_ns, pub_);
     (void)ecu_->task.run_pending();
   }
   [[nodiscard]] std::uint64_t periods_in_safe() const {
     return ended_periods_in_safe_ + (ecu_ ? ecu_->node.counters().periods_in_safe : 0);
   }
+  [[nodiscard]] std::uint64_t controller_faults() const {
+    return ended_controller_faults_ + (ecu_ ? ecu_->node.counters().controller_faults : 0);
+  }
+  // The first controller fault's cause of the running instance (kNone if there is none).
+  [[nodiscard]] ecu::ControllerFaultCause fault_cause() const {
+    return ecu_ ? ecu_->node.controller_fault_cause() : ecu::ControllerFaultCause::kNone;
+  }
+  [[nodiscard]] ecu::ControllerStepTiming step_timing() const {
+    return ecu_ ? ecu_->node.step_timing() : ecu::ControllerStepTiming{};
+  }
 
  private:
   const ecu::EcuConfig& cfg_;
   plant::OperatingState tractor_;
+  const ecu::ControllerType* plugin_;
   ecu::EcuNodeSettings settings_;
   bridge::CanBus& bus_;
   bridge::TelemetryPublisher* pub_;
   std::vector<bridge::FaultSpec> down_;
   std::unique_ptr<EcuInstance> ecu_;
   std::uint64_t ended_periods_in_safe_ = 0;  // of the instances a kill ended
+  std::uint64_t ended_controller_faults_ = 0;
 };
 
 }  // namespace
@@ -79,12 +93,14 @@ OfflineRun run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig
                        std::uint64_t seed, bridge::TelemetrySink* telemetry, std::vector<bridge::TappedFrame>* tap) {
   plant::PlantAssembly assembly(plant_cfg, scenario, profile, seed);
   const plant::OperatingState ecu_tractor = ecu::nominal_tractor(ecu_cfg);
-  const auto controller_id = bridge::controller_id(controller);
+  const auto type = ecu::ControllerType::resolve(controller);
+  const ecu::ControllerType* plugin = type.is_plugin() ? &type : nullptr;
+  const auto controller_id = ecu::controller_slot(type);
   plant::ExecutiveSettings es;
   es.ticks_per_period = plant::ticks_per_period(ecu_cfg.period_s, plant_cfg.integrator.tick_s);
   es.periods = plant::periods_in(scenario.duration_s, ecu_cfg.period_s);
   es.controller = controller_id;
-  es.controller_name = controller;
+  es.controller_name = std::string(type.name());
   for (const auto& f : scenario.faults) {
     if (f.layer() == bridge::FaultLayer::kProcess && f.process == bridge::ProcessTarget::kPlantd) {
       throw runtime::ConfigError(scenario.path.string() + ": [[faults]] " + f.label +
@@ -106,13 +122,14 @@ OfflineRun run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig
   if (faulty) faulty_bus.emplace(bus.endpoint(0), bus.endpoint(1), bus.endpoint(2), injector, tap);
   bridge::CanBus& plant_bus = faulty ? faulty_bus->plant_endpoint() : bus.endpoint(0);
   bridge::CanBus& ecu_bus = faulty ? faulty_bus->ecu_endpoint() : bus.endpoint(1);
-  EcuPeer peer(ecu_cfg, ecu_tractor,
+  EcuPeer peer(ecu_cfg, ecu_tractor, plugin,
                ecu::ecu_node_settings(ecu_cfg, ecu_tractor, controller_id, assembly.target_slip().value(0.0)), ecu_bus,
                pub_ptr, scenario.faults);
   plant::PlantExecutive exec(assembly, plant_bus, plant::PlantNodeSettings{}, es, pub_ptr);
 
   OfflineRun r;
-  r.controller = controller;
+  r.controller = std::string(type.name());
+  r.controller_origin = type.origin();
   r.scenario = scenario.name;
   r.profile = profile.name;
   r.seed = seed;
@@ -120,6 +137,9 @@ OfflineRun run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig
   r.plant = exec.run(plant::AsFastAsPossible{&peer});
   r.cpu_s = runtime::process_cpu_seconds() - cpu0;
   r.ecu_periods_in_safe = peer.periods_in_safe();
+  r.ecu_controller_faults = peer.controller_faults();
+  r.ecu_controller_fault_cause = peer.fault_cause();
+  r.ecu_step_timing = peer.step_timing();
   r.plant_neutral_ticks = exec.node().counters().neutral_ticks;
   r.injector = injector.counters();
   if (pub) {

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <limits>
 
-#include "hil/bridge/controllers.hpp"
+#include "hil/ecu/controller_abi.hpp"
 #include "hil/runtime/toml_reader.hpp"
 
 namespace hil::tools {
@@ -28,6 +28,16 @@ MetricsSettings read_metrics_settings(TomlReader& t) {
   return m;
 }
 
+std::string row_controller(runtime::TomlReader& row, const std::filesystem::path& file) {
+  const std::string spec =
+      row.any_string("controller", "controller of this row: smc | fuzzy-pid | pid | plugin:PATH[#NAME]");
+  try {
+    return ecu::ControllerType::resolve(spec, file.parent_path()).canonical_spec();
+  } catch (const runtime::ConfigError& e) {
+    throw runtime::ConfigError(row.where("controller") + ": " + e.what());
+  }
+}
+
 PaperConfig load_paper_config(const std::filesystem::path& path) {
   TomlReader root = TomlReader::open(path);
   PaperConfig c;
@@ -40,7 +50,7 @@ PaperConfig load_paper_config(const std::filesystem::path& path) {
     auto t = root.section("controllers");
     for (const auto& label : t.keys()) {
       auto r = t.section(label);
-      PaperConfig::Row row{label, r.string("controller", bridge::controller_names(), "controller of this row"),
+      PaperConfig::Row row{label, row_controller(r, path),
                            path.parent_path() / r.any_string("ecu_config", "tuning file, relative to this file")};
       r.finish();
       c.controllers.push_back(std::move(row));

@@ -9,7 +9,6 @@
 
 #include <sys/mman.h>
 
-#include "hil/bridge/controllers.hpp"
 #include "hil/bridge/in_memory_can_bus.hpp"
 #include "hil/ecu/design.hpp"
 #include "hil/ecu/task.hpp"
@@ -40,13 +39,14 @@ RealtimeRun run_realtime_in_process(const plant::PlantConfig& plant_cfg, const e
   plant::ExecutiveSettings es;
   es.ticks_per_period = plant::ticks_per_period(ecu_cfg.period_s, plant_cfg.integrator.tick_s);
   es.periods = plant::periods_in(duration_s, ecu_cfg.period_s);
-  es.controller = bridge::controller_id(controller);
-  es.controller_name = controller;
+  const auto type = ecu::ControllerType::resolve(controller);
+  es.controller = ecu::controller_slot(type);
+  es.controller_name = std::string(type.name());
 
   bridge::InMemoryCanBus bus(2, bridge::InMemoryCanBus::kDefaultQueueCapacity,
                              bridge::InMemoryCanBus::TimeSource::kMonotonic);
-  ecu::EcuControllers controllers(ecu_cfg, ecu_tractor);
-  ecu::EcuNode ecu_node(bus.endpoint(1), controllers.raw,
+  ecu::EcuControllers controllers(ecu_cfg, ecu_tractor, type.is_plugin() ? &type : nullptr);
+  ecu::EcuNode ecu_node(bus.endpoint(1), controllers.raw, controllers.params,
                         ecu::ecu_node_settings(ecu_cfg, ecu_tractor, es.controller, assembly.target_slip().value(0.0)),
                         0);
   const std::int64_t ecu_period_ns = std::llround(ecu_cfg.period_s * 1e9);

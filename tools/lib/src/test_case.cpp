@@ -8,6 +8,7 @@
 
 #include "hil/bridge/can_db.hpp"
 #include "hil/bridge/controllers.hpp"
+#include "hil/ecu/controller_abi.hpp"
 #include "hil/bridge/records.hpp"
 #include "hil/runtime/toml_reader.hpp"
 
@@ -427,7 +428,15 @@ TestCase load_test_case(const std::filesystem::path& path) {
     throw ConfigError(root.where("test") + ": missing table (a test case has [test] and [[expect]])");
   }
   TomlReader t = root.section("test");
-  if (t.has("controller")) c.controller = t.string("controller", bridge::controller_names(), "the slip controller");
+  if (t.has("controller")) {
+    // A built-in's name or plugin:PATH[#NAME], a relative PATH from the case's folder; checked now.
+    const std::string spec = t.any_string("controller", "the slip controller (smc | fuzzy-pid | pid | plugin:PATH)");
+    try {
+      c.controller = ecu::ControllerType::resolve(spec, path.parent_path()).canonical_spec();
+    } catch (const ConfigError& e) {
+      throw ConfigError(t.where("controller") + ": " + e.what());
+    }
+  }
   if (t.has("profile")) c.profile = t.any_string("profile", "bench | ideal | a profile file");
   if (t.has("seed")) {
     c.seed =

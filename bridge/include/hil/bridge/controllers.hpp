@@ -1,5 +1,6 @@
-// The one table of the ECU's slip controllers: command-line / config names <-> the DBC's
-// ControllerId (HostCommand.ControllerSelect, EcuStatus.ControllerId).
+// The one table of the ECU's built-in slip controllers: command-line / config names <-> the DBC's
+// ControllerId (HostCommand.ControllerSelect, EcuStatus.ControllerId). A controller library
+// ("plugin:PATH[#NAME]", ecu/controller_abi.hpp) runs in the ECU's plugin slot, ControllerId 3.
 #pragma once
 
 #include <array>
@@ -23,6 +24,7 @@ inline constexpr std::array<ControllerName, 3> kControllerNames = {{
     {"pid", db::ControllerId::kPid},
 }};
 inline constexpr std::size_t kControllerCount = kControllerNames.size();
+inline constexpr std::string_view kPluginSpecPrefix = "plugin:";
 
 [[nodiscard]] constexpr std::optional<db::ControllerId> find_controller(std::string_view name) noexcept {
   for (const auto& c : kControllerNames) {
@@ -40,7 +42,8 @@ inline constexpr std::size_t kControllerCount = kControllerNames.size();
 
 // For command-line validation (CLI::IsMember) and messages.
 [[nodiscard]] std::vector<std::string> controller_names();
-// Throws runtime::ConfigError naming the known controllers.
+// The ControllerId a controller runs as: a built-in's, kPlugin for "plugin:...". Throws
+// runtime::ConfigError naming the known controllers.
 [[nodiscard]] db::ControllerId controller_id(std::string_view name);
 
 }  // namespace hil::bridge

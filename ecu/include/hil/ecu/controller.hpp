@@ -4,7 +4,7 @@
 // update().
 #pragma once
 
-#include "hil/ecu/params.hpp"
+#include "hil/ecu/param_ids.hpp"
 
 namespace hil::ecu {
 
@@ -42,7 +42,7 @@ class SlipController {
   virtual float update(const SensorSignals& in, float target_slip) noexcept = 0;
   virtual ControllerTelemetry telemetry() const noexcept = 0;
   virtual const char* name() const noexcept = 0;
-  // The live value of one of its gains (params.hpp), which the node reads and writes between two
+  // The live value of one of its gains (param_ids.hpp), which the node reads and writes between two
   // periods (ParamSet); nullptr if the gain is not this controller's.
   virtual float* tunable(ParamId id) noexcept {
     (void)id;

@@ -1,20 +1,21 @@
 // Control design: what a calibration tool would flash into the ECU, computed at configure time.
 // The SMC's eq. (12) coefficients and the valve map come from the ECU's nominal model of the
 // tractor, evaluated with the pure plant model library (never the plant's process or its
-// integrator); the controllers are built from config/ecu.toml. Allocates and throws.
+// integrator), and reach every controller as its calibration (hil_calibration); the controllers
+// are built through the controller ABI with their parameters from config/ecu.toml. Allocates and
+// throws.
 #pragma once
 
 #include <array>
 #include <memory>
 
 #include "hil/bridge/can_db.hpp"
-#include "hil/bridge/controllers.hpp"
 #include "hil/ecu/config.hpp"
-#include "hil/ecu/controller.hpp"
+#include "hil/ecu/controller_abi.hpp"
+#include "hil/ecu/params.hpp"
 #include "hil/ecu/inputs.hpp"
 #include "hil/ecu/node.hpp"
 #include "hil/ecu/smc.hpp"
-#include "hil/ecu/valve_map.hpp"
 #include "hil/plant/model.hpp"
 #include "hil/plant/steady_state.hpp"
 
@@ -29,20 +30,27 @@ namespace hil::ecu {
 // The coefficients of eq. (12) for this tractor at its operating point (model-research 7.7).
 [[nodiscard]] SmcCoefficients derive_smc_coefficients(const plant::OperatingState& op);
 
-[[nodiscard]] ValveCalibration valve_calibration(const plant::ValveParams& v);
+// The ECU's nominal calibration as every controller gets it through the controller ABI (create()).
+[[nodiscard]] hil_calibration controller_calibration(const EcuConfig& ecu, const plant::OperatingState& nominal);
 
-// Throws ConfigError when the design is impossible (e.g. the cylinder force does not rise with
-// draft) or the id is unknown.
-[[nodiscard]] std::unique_ptr<SlipController> build_controller(bridge::db::ControllerId id, const EcuConfig& ecu,
-                                                               const plant::OperatingState& op);
-
-// All three controllers of the ECU, built at start-up (selectable over the bus), indexed by
-// ControllerId. `nominal`: the ECU's nominal tractor (nominal_tractor()).
+// The controllers of one ECU, built at start-up through the controller ABI and selectable over
+// the bus (ControllerSelect = slot): the built-ins in slots 0-2 and, if given, the plugin in slot
+// 3 (a plugin named like a built-in takes that built-in's place, whose slot stays empty). Their
+// parameters come from ecu.toml (controller_parameters); a controller section of ecu.toml that
+// none of them reads is an error. Throws ConfigError (a plugin's create() failing included).
 struct EcuControllers {
-  EcuControllers(const EcuConfig& ecu, const plant::OperatingState& op);
-  std::array<std::unique_ptr<SlipController>, bridge::kControllerCount> owned;
-  std::array<SlipController*, bridge::kControllerCount> raw{};
+  EcuControllers(const EcuConfig& ecu, const plant::OperatingState& nominal, const ControllerType* plugin = nullptr);
+  std::array<std::unique_ptr<ControllerInstance>, kControllerSlots> owned;
+  std::array<ControllerInstance*, kControllerSlots> raw{};
+  ParamTable params;
 };
+
+// The checks of EcuControllers without creating anything: every controller section and override
+// of `ecu` is read by a controller the ECU holds, every parameter value is in its table's range.
+void check_controllers(const EcuConfig& ecu, const ControllerType* plugin);
+
+// The slot a controller runs in: a built-in's, or kPluginSlot.
+[[nodiscard]] bridge::db::ControllerId controller_slot(const ControllerType& type) noexcept;
 
 [[nodiscard]] EcuNodeSettings ecu_node_settings(const EcuConfig& ecu, const plant::OperatingState& op,
                                                 bridge::db::ControllerId controller, double initial_target);

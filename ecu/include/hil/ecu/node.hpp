@@ -13,8 +13,9 @@
 #include "hil/bridge/can_db.hpp"
 #include "hil/bridge/e2e.hpp"
 #include "hil/bridge/telemetry.hpp"
-#include "hil/ecu/controller.hpp"
+#include "hil/ecu/controller_abi.hpp"
 #include "hil/ecu/inputs.hpp"
+#include "hil/ecu/params.hpp"
 
 namespace hil::ecu {
 
@@ -23,7 +24,9 @@ struct EcuNodeSettings {
   std::int64_t sensor_timeout_ns = 100'000'000;  // 10 periods without valid sensors -> safe
   std::uint16_t recovery_frames = 10;            // a run of valid frames before leaving safe
   std::uint16_t status_every_periods = 10;       // EcuStatus on its 100 ms cycle
+  std::int64_t step_budget_ns = 2'000'000;       // CPU time of one controller step; more -> ControllerFault
   float neutral_V = 2.8f;
+  float valve_min_V = 0.0f, valve_max_V = 5.0f;  // the drive range a controller's output must keep
   float target_slip_initial = 0.2f;
   bool enabled_initial = true;
   bridge::db::ControllerId controller_initial = bridge::db::ControllerId::kSmc;
@@ -41,15 +44,31 @@ struct EcuNodeCounters {
   std::uint64_t param_requests = 0;
   std::uint64_t tx_dropped = 0;
   std::uint64_t safe_entries = 0;
+  std::uint64_t controller_faults = 0;  // ControllerFault entries (bad output, failed or slow step)
+};
+
+// What the last controller step cost (CPU time of the ECU's thread) and the worst so far.
+struct ControllerStepTiming {
+  std::int64_t last_ns = 0;
+  std::int64_t max_ns = 0;
+  std::uint64_t steps = 0;
 };
 
 // The ECU's parameters reachable over ParamSet/ParamAck: params.hpp (ids in docs/can-protocol.md).
+//
+// The controller guard: whatever controller runs (built in or a plugin), a step whose valve
+// voltage is not finite or outside the valve's drive range, that returns nonzero, or that takes
+// more CPU time than the step budget puts the ECU into its safe state (valve neutral) with
+// ControllerFault set in EcuStatus. The fault holds until the operator selects a controller or
+// enables control again (HostCommand or ParamSet), which resets the controller.
 
 class EcuNode {
  public:
-  // One controller per ControllerId (smc, fuzzy-pid, pid); any may be null (not selectable).
-  EcuNode(bridge::CanBus& bus, const std::array<SlipController*, 3>& controllers, const EcuNodeSettings& settings,
-          std::int64_t start_ns);
+  // One controller per slot (ControllerId: smc, fuzzy-pid, pid, plugin); any may be null (not
+  // selectable). `params`: the table of these controllers (EcuControllers::params); both must
+  // outlive the node.
+  EcuNode(bridge::CanBus& bus, const std::array<ControllerInstance*, kControllerSlots>& controllers,
+          const ParamTable& params, const EcuNodeSettings& settings, std::int64_t start_ns);
 
   // Handles one received frame (sensor, HostCommand, ParamSet; others are ignored).
   void handle(const bridge::CanFrame& frame, std::int64_t now_ns) noexcept;
@@ -73,7 +92,11 @@ class EcuNode {
   // What the controllers were given in the last period (computed slip, estimated depth, ...).
   [[nodiscard]] const SensorSignals& sensors() const noexcept { return inputs_.signals(); }
   [[nodiscard]] const RawInputs& raw_inputs() const noexcept { return raw_; }
-  const ControllerTelemetry& telemetry() const noexcept { return telemetry_; }
+  // The active controller's telemetry slots after the last period (hil_telemetry_slot).
+  const hil_controller_outputs& controller_outputs() const noexcept { return outputs_; }
+  [[nodiscard]] bool controller_fault() const noexcept { return fault_cause_ != ControllerFaultCause::kNone; }
+  [[nodiscard]] ControllerFaultCause controller_fault_cause() const noexcept { return fault_cause_; }
+  [[nodiscard]] const ControllerStepTiming& step_timing() const noexcept { return step_timing_; }
   const EcuNodeCounters& counters() const noexcept { return counters_; }
 
  private:
@@ -82,16 +105,21 @@ class EcuNode {
   void handle_host(const bridge::CanFrame& f, std::int64_t now_ns) noexcept;
   void handle_param(const bridge::CanFrame& f, std::int64_t now_ns) noexcept;
   void send(const bridge::CanFrame& f) noexcept;
-  SlipController* active() const noexcept;
+  ControllerInstance* active() const noexcept;
+  void clear_controller_fault() noexcept;
 
   bridge::CanBus& bus_;
-  std::array<SlipController*, 3> controllers_;
+  std::array<ControllerInstance*, kControllerSlots> controllers_;
+  const ParamTable& params_;
   EcuNodeSettings settings_;
   bridge::e2e::E2eChecker checker_;
   bridge::e2e::AliveCounter valve_counter_, status_counter_, ack_counter_;
   RawInputs raw_{};
   InputProcessing inputs_;
-  ControllerTelemetry telemetry_{};
+  hil_controller_inputs step_in_{};
+  hil_controller_outputs outputs_{};
+  ControllerStepTiming step_timing_{};
+  ControllerFaultCause fault_cause_ = ControllerFaultCause::kNone;
   std::uint8_t slip_counter_ = 0;  // alive counter of the newest WheelSlip (echoed in real time)
   bridge::db::EcuState state_ = bridge::db::EcuState::kInit;
   bridge::db::ControllerId selected_;

@@ -1,56 +1,70 @@
 // The ECU's parameters an operator reads and writes over ParamSet / ParamAck while the bench runs
-// (`hil set`, `hil get`; docs/can-protocol.md): the node's target, enable and controller, and every
-// controller gain, each with its id on the bus, its name (ecu.toml's section.key, as `hil sweep
-// --set` gives it), its unit and the range the ECU accepts, which is the range load_ecu_config
-// checks (one table for both). The ECU applies a write between two periods. Firmware-style: a
-// constant table, no allocation.
+// (`hil set`, `hil get`; docs/can-protocol.md): the node's target, enable and controller, and
+// every parameter of every controller the ECU holds, from the controllers' own tables (the
+// controller ABI's hil_param_desc: name, unit, range, live or not). Ids:
+//   1-3      the node (target_slip, enable, controller)
+//   16-31    the built-in smc's table, row i at 16 + i      (slot 0)
+//   32-47    the built-in fuzzy PID's                         (slot 1)
+//   48-63    the built-in PID's                               (slot 2)
+//   64-127   the loaded plugin's                              (slot 3, ControllerSelect 3)
+// A parameter's name is "<section>.<name>" (its ecu.toml key, as `hil sweep --set` gives it).
+// Built at configure time (allocates); the node only reads it.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <span>
+#include <string>
 #include <string_view>
+#include <vector>
+
+#include "hil/ecu/controller_abi.hpp"
+#include "hil/ecu/param_ids.hpp"
 
 namespace hil::ecu {
 
-// ParamSet.ParamId: 1-3 the node, 16- the SMC, 32- the fuzzy PID, 48- the PID.
-enum class ParamId : std::uint8_t {
-  kTargetSlip = 1,
-  kEnable = 2,
-  kControllerSelect = 3,
-  kSmcC = 16,
-  kSmcEpsilon = 17,
-  kSmcK = 18,
-  kSmcPsi = 19,
-  kSmcPositionGain = 20,
-  kFuzzyKp0 = 32,
-  kFuzzyKi0 = 33,
-  kFuzzyKd0 = 34,
-  kFuzzyQp = 35,
-  kFuzzyQi = 36,
-  kFuzzyQd = 37,
-  kFuzzyEScale = 38,
-  kFuzzyEcScale = 39,
-  kPidKp = 48,
-  kPidKi = 49,
-  kPidKd = 50,
-};
-
+// Controller slots of the ECU (= ControllerId on the bus): the three built-ins, then the plugin.
+inline constexpr std::size_t kControllerSlots = 4;
+inline constexpr std::size_t kPluginSlot = 3;
 inline constexpr std::uint8_t kNodeOwner = 0xFF;  // ParamInfo::owner of the node's own parameters
+// Bus id of row 0 of the table of the controller in `slot`.
+[[nodiscard]] constexpr std::uint8_t first_param_id(std::size_t slot) noexcept {
+  return static_cast<std::uint8_t>(16 * (slot + 1));
+}
+[[nodiscard]] constexpr std::size_t max_params_in_slot(std::size_t slot) noexcept {
+  return slot == kPluginSlot ? 64 : 16;
+}
 
 struct ParamInfo {
-  ParamId id;
-  const char* name;  // "smc.boundary_layer_psi"; the node's own: "target_slip", "enable", "controller"
-  const char* unit;
+  std::uint8_t id;
+  std::string name;  // "smc.boundary_layer_psi"; the node's own: "target_slip", "enable", "controller"
+  std::string unit;
   double min, max;  // accepted values, inclusive
-  const char* description;
-  std::uint8_t owner;  // the ControllerId whose gain it is (0 smc, 1 fuzzy PID, 2 PID), or kNodeOwner
+  std::string description;
+  std::uint8_t owner;   // the slot whose parameter it is, or kNodeOwner
+  std::uint32_t index;  // its row in that controller's table
+  bool live;            // may be written while the bench runs (else: ParamStatus ReadOnly)
 };
 
-// Every parameter, in id order.
-[[nodiscard]] std::span<const ParamInfo> ecu_params() noexcept;
-// nullptr if there is none.
-[[nodiscard]] const ParamInfo* find_param(std::uint8_t id) noexcept;
-[[nodiscard]] const ParamInfo* find_param(std::string_view name) noexcept;
+class ParamTable {
+ public:
+  // The table of an ECU holding `slots` (null: an empty slot).
+  explicit ParamTable(const std::array<const ControllerType*, kControllerSlots>& slots);
+  // The ECU with the three built-ins and, if given, a plugin (in slot 3; one with a built-in's
+  // name takes that built-in's place, as EcuControllers builds it).
+  [[nodiscard]] static ParamTable for_controller(const ControllerType* plugin);
+  // The built-ins only (the default ECU).
+  [[nodiscard]] static const ParamTable& builtin();
+
+  [[nodiscard]] std::span<const ParamInfo> all() const noexcept { return params_; }
+  // nullptr if there is none. Real-time safe.
+  [[nodiscard]] const ParamInfo* find(std::uint8_t id) const noexcept;
+  [[nodiscard]] const ParamInfo* find(std::string_view name) const noexcept;
+
+ private:
+  std::vector<ParamInfo> params_;  // in id order
+};
+
 // A value the ECU accepts for `p` (finite, in [min, max]).
 [[nodiscard]] bool in_range(const ParamInfo& p, float v) noexcept;
 

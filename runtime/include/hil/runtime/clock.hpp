@@ -13,6 +13,9 @@ inline constexpr std::int64_t kNsPerS = 1'000'000'000;
 [[nodiscard]] std::int64_t monotonic_ns() noexcept;
 // CPU time of this process so far [s] (CLOCK_PROCESS_CPUTIME_ID), for cost figures.
 [[nodiscard]] double process_cpu_seconds() noexcept;
+// CPU time of the calling thread [ns] (CLOCK_THREAD_CPUTIME_ID): what a piece of code cost,
+// without the time the thread was preempted (the ECU's controller step budget).
+[[nodiscard]] std::int64_t thread_cpu_ns() noexcept;
 
 class Clock {
  public:

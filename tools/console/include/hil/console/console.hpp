@@ -30,6 +30,7 @@ struct ConsoleOptions {
   std::filesystem::path hil;        // this hil binary (starts `hil run`)
   std::filesystem::path assets;     // index.html, console.js, console.css, dygraph.js, dygraph.css
   double param_timeout_s = 1.0;
+  std::string controller;  // a plugin (plugin:PATH[#NAME]): offered for runs, its parameters in the table
 };
 
 class Console {

@@ -10,6 +10,7 @@
 #include "hil/bridge/fault_bus.hpp"
 #include "hil/bridge/telemetry.hpp"
 #include "hil/ecu/config.hpp"
+#include "hil/ecu/node.hpp"
 #include "hil/plant/config.hpp"
 #include "hil/plant/executive.hpp"
 #include "hil/plant/profile.hpp"
@@ -18,12 +19,16 @@
 namespace hil::tools {
 
 struct OfflineRun {
-  std::string controller;
+  std::string controller;         // the controller's name (its descriptor's)
+  std::string controller_origin;  // "built-in smc" or "plugin my-pi from /path/lib.so"
   std::string scenario;
   std::string profile;
   std::uint64_t seed = 0;
   plant::PlantRun plant;  // series, edges, counters, CVODE work
   std::uint64_t ecu_periods_in_safe = 0;
+  std::uint64_t ecu_controller_faults = 0;  // the ECU's guard tripped (docs/controllers.md)
+  ecu::ControllerFaultCause ecu_controller_fault_cause = ecu::ControllerFaultCause::kNone;
+  ecu::ControllerStepTiming ecu_step_timing;  // CPU time of the controller's steps (thread CPU time)
   std::uint64_t plant_neutral_ticks = 0;  // command timeout / start-up recovery
   double cpu_s = 0.0;
   bridge::InjectorCounters injector;  // the scenario's bus faults
@@ -36,7 +41,8 @@ struct OfflineRun {
 // failed write is an OutputError. The scenario's faults act as in a HIL run: bus faults through
 // the injector between the two nodes (fault_bus.hpp), I/O faults in the plant's executive, ecud's
 // kill and restart on the ECU task (a plant kill needs separate processes: ConfigError). `tap`:
-// if given, every frame as delivered, with its time.
+// if given, every frame as delivered, with its time. `controller`: a built-in's name or
+// "plugin:PATH[#NAME]" (ecu::ControllerType::resolve; a bad library is a ConfigError).
 [[nodiscard]] OfflineRun run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig& ecu_cfg,
                                      const plant::Scenario& scenario, const std::string& controller,
                                      const plant::Profile& profile, std::uint64_t seed,

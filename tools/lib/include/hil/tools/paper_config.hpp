@@ -38,4 +38,8 @@ struct PaperConfig {
 
 [[nodiscard]] PaperConfig load_paper_config(const std::filesystem::path& path);
 
+// A row's `controller` key: a built-in's name or plugin:PATH[#NAME] (a relative PATH from `file`'s
+// folder), resolved and checked now; its canonical spec (an absolute library path).
+[[nodiscard]] std::string row_controller(runtime::TomlReader& row, const std::filesystem::path& file);
+
 }  // namespace hil::tools
