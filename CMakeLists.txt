@@ -32,6 +32,7 @@ set(HIL_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 
 # Layers, each using only those above it in this list (docs/architecture.md).
 add_subdirectory(runtime)
+add_subdirectory(sdk)
 add_subdirectory(bridge)
 add_subdirectory(plant)
 add_subdirectory(ecu)
