@@ -102,3 +102,7 @@ target_link_libraries(test_plugins PRIVATE hil_tools GTest::gtest_main hil_warni
 add_dependencies(test_plugins hil_builtins faulty_none faulty_no_get faulty_abi_version faulty_min_max faulty_default
   faulty_duplicate faulty_create)
 gtest_discover_tests(test_plugins PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+add_test(NAME plugins_on_the_command_line
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_plugins_cli.py $<TARGET_FILE:hil> ${HIL_SOURCE_DIR}
+          $<TARGET_FILE_DIR:faulty_none> ${CMAKE_CURRENT_BINARY_DIR}/plugins_cli)
+set_tests_properties(plugins_on_the_command_line PROPERTIES LABELS integration TIMEOUT 300)
