@@ -46,7 +46,9 @@ target_link_libraries(test_statistics PRIVATE hil_tools GTest::gtest_main hil_wa
 gtest_discover_tests(test_statistics PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 add_executable(test_allocation test_allocation.cpp)
-target_compile_definitions(test_allocation PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")
+target_compile_definitions(test_allocation PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}"
+  HIL_PLUGIN_DIR="$<TARGET_FILE_DIR:faulty_none>" HIL_BUILTINS_PLUGIN="$<TARGET_FILE:hil_builtins>")
+add_dependencies(test_allocation hil_builtins faulty_none)
 target_link_libraries(test_allocation PRIVATE hil_tools hil_alloc_counter GTest::gtest_main hil_warnings)
 gtest_discover_tests(test_allocation PROPERTIES LABELS integration DISCOVERY_TIMEOUT 60)
 

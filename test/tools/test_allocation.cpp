@@ -1,5 +1,6 @@
 // The real-time contract over the whole control loop: the plant executive with its node, sensors,
-// valve driver and integrator, the ECU task with its node, input processing and each controller,
+// valve driver and integrator, the ECU task with its node, input processing and each controller
+// (built in, or from a library through the controller ABI),
 // the in-memory bus and the telemetry hand-off allocate nothing per period. Measured as the
 // difference between a run of 11 000 periods and one of 1 000 (what a run allocates once, at its
 // start, is the same for both).
@@ -39,7 +40,10 @@ std::uint64_t allocations_of_a_run(const std::string& controller, double duratio
 TEST(Allocation, NoAllocationPerControlPeriodInTheWholeLoop) {
   if (!runtime::allocation_counting_available()) GTEST_SKIP() << "no allocation counter under the sanitizers";
   (void)allocations_of_a_run("smc", 1.0);  // once-per-process initialisations (static locals)
-  for (const char* c : {"smc", "fuzzy-pid", "pid"}) {
+  // The built-ins, and controllers loaded from libraries (the ABI's path through dlopen).
+  const std::string builtins_plugin = std::string("plugin:") + HIL_BUILTINS_PLUGIN + "#smc";
+  const std::string c_plugin = std::string("plugin:") + HIL_PLUGIN_DIR + "/faulty_none.so#well";
+  for (const std::string& c : {std::string("smc"), std::string("fuzzy-pid"), std::string("pid"), builtins_plugin, c_plugin}) {
     const auto short_run = allocations_of_a_run(c, 10.0);
     const auto long_run = allocations_of_a_run(c, 110.0);
     EXPECT_GT(short_run, 0u);  // the counter counts (a run's set-up allocates)

@@ -38,8 +38,53 @@ std::string row_controller(runtime::TomlReader& row, const std::filesystem::path
   }
 }
 
+namespace {
+// A row of [controllers]: its controller and tuning file (relative to `path`; default the
+// bench's config/ecu.toml).
+PaperConfig::Row read_row(TomlReader& t, const std::string& label, const std::filesystem::path& path) {
+  auto r = t.section(label);
+  PaperConfig::Row row{label, row_controller(r, path),
+                       r.has("ecu_config")
+                           ? path.parent_path() / r.any_string("ecu_config", "tuning file, relative to this file")
+                           : runtime::default_config_dir() / "ecu.toml"};
+  r.finish();
+  return row;
+}
+
+// A paper config that extends another: the other's experiments, metrics, rows, comparison and paper
+// values, plus the rows of this one's [controllers] (a new controller beside the paper's) and, if
+// it has one, this one's [comparison].
+PaperConfig load_extension(TomlReader& root, const std::filesystem::path& path) {
+  const std::string base = root.any_string("extends", "the paper config this one adds rows to, relative to this file");
+  const std::filesystem::path base_path = std::filesystem::path(base).is_absolute() ? std::filesystem::path(base)
+                                                                                     : path.parent_path() / base;
+  PaperConfig c = load_paper_config(base_path);
+  if (root.has("controllers")) {
+    auto t = root.section("controllers");
+    for (const auto& label : t.keys()) {
+      for (const auto& row : c.controllers) {
+        if (row.label == label) throw runtime::ConfigError(t.where(label) + ": " + base_path.string() + " has this row already");
+      }
+      c.controllers.push_back(read_row(t, label, path));
+    }
+    t.finish();
+  }
+  if (root.has("comparison")) {
+    auto t = root.section("comparison");
+    std::vector<std::string> labels;
+    for (const auto& row : c.controllers) labels.push_back(row.label);
+    c.compare_a = t.string("a", labels, "the row the paper finds better (its SMC)");
+    c.compare_b = t.string("b", labels, "the row it is compared with (its fuzzy PID)");
+    t.finish();
+  }
+  root.finish();
+  return c;
+}
+}  // namespace
+
 PaperConfig load_paper_config(const std::filesystem::path& path) {
   TomlReader root = TomlReader::open(path);
+  if (root.has("extends")) return load_extension(root, path);
   PaperConfig c;
   {
     auto t = root.section("metrics");
@@ -48,13 +93,7 @@ PaperConfig load_paper_config(const std::filesystem::path& path) {
   }
   {
     auto t = root.section("controllers");
-    for (const auto& label : t.keys()) {
-      auto r = t.section(label);
-      PaperConfig::Row row{label, row_controller(r, path),
-                           path.parent_path() / r.any_string("ecu_config", "tuning file, relative to this file")};
-      r.finish();
-      c.controllers.push_back(std::move(row));
-    }
+    for (const auto& label : t.keys()) c.controllers.push_back(read_row(t, label, path));
     t.finish();
   }
   {
