@@ -31,3 +31,10 @@ add_test(NAME hil_fault_catalogue_lockstep_vcan
           ${CMAKE_CURRENT_SOURCE_DIR}/run_fault_catalogue.py --hil $<TARGET_FILE:hil> --source ${HIL_SOURCE_DIR}
           --out ${CMAKE_BINARY_DIR}/hil-tests/faults-vcan --lockstep-can vcan0 vcan1)
 set_tests_properties(hil_fault_catalogue_lockstep_vcan PROPERTIES LABELS hil SKIP_RETURN_CODE 77 TIMEOUT 2400)
+
+# The built-in SMC and the same code loaded as a plugin (controller ABI) in lockstep on the UDP bus,
+# plantd and ecud as processes: the same plant series byte for byte, and hil offline's.
+add_test(NAME plugin_lockstep_on_udp
+  COMMAND ${HIL_SOURCE_DIR}/test/netns_run.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_plugin_lockstep.py
+          $<TARGET_FILE:hil> ${HIL_SOURCE_DIR} $<TARGET_FILE:hil_builtins> ${CMAKE_BINARY_DIR}/hil-tests/plugin-lockstep)
+set_tests_properties(plugin_lockstep_on_udp PROPERTIES LABELS hil-udp SKIP_RETURN_CODE 77 TIMEOUT 600)
