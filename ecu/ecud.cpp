@@ -79,8 +79,7 @@ int run(const Options& o) {
       static_cast<unsigned long long>(c.host_commands_rejected), static_cast<unsigned long long>(c.param_requests),
       static_cast<unsigned long long>(c.tx_dropped), static_cast<unsigned long long>(c.controller_faults),
       ecu::to_string(node.controller_fault_cause()), static_cast<double>(node.step_timing().max_ns) * 1e-3,
-      static_cast<int>(node.state()),
-      static_cast<double>(node.target_slip()));
+      static_cast<int>(node.state()), static_cast<double>(node.target_slip()));
   if (!o.summary.empty()) {
     runtime::write_json_file(o.summary,
                              runtime::Json{{"mode", o.lockstep ? "lockstep" : "realtime"},

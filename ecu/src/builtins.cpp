@@ -53,8 +53,8 @@ constexpr std::array<hil_param_desc, 4> kPidParams{{
 }};
 
 ValveOutputStage output_stage(const hil_calibration& c) {
-  return {f(c.lift_open_V), f(c.lower_open_V), f(c.valve_neutral_V), f(c.valve_min_V), f(c.valve_max_V),
-          f(c.zero_band_V)};
+  return {f(c.lift_open_V), f(c.lower_open_V), f(c.valve_neutral_V),
+          f(c.valve_min_V), f(c.valve_max_V),  f(c.zero_band_V)};
 }
 
 // One adapter for the three: the C++ controller, the values it was created with (the value in
@@ -145,18 +145,23 @@ using PidAdapter = Adapter<PidController, 48, &pid_params, kPidParams.size()>;
 }  // namespace
 
 SensorSignals sensor_signals(const hil_controller_inputs& in) noexcept {
-  return {in.slip,        in.ground_speed_mps, in.theoretical_speed_mps, in.depth_m,
-          in.stroke_m,    in.pressure_Pa,      in.draft_N,               in.vertical_force_N,
-          in.drive_force_N, in.rear_axle_load_N, in.front_axle_load_N};
+  return {in.slip,
+          in.ground_speed_mps,
+          in.theoretical_speed_mps,
+          in.depth_m,
+          in.stroke_m,
+          in.pressure_Pa,
+          in.draft_N,
+          in.vertical_force_N,
+          in.drive_force_N,
+          in.rear_axle_load_N,
+          in.front_axle_load_N};
 }
 
 ValveCalibration valve_calibration(const hil_calibration& c) noexcept {
-  return {f(c.lift_open_V),  f(c.lift_second_offset_V),
-          f(c.lift_gain_per_V), f(c.lift_break_ratio),
-          f(c.lower_open_V), f(c.lower_second_offset_V),
-          f(c.lower_gain_per_V), f(c.lower_break_ratio),
-          f(c.valve_min_V),  f(c.valve_max_V),
-          f(c.valve_neutral_V)};
+  return {f(c.lift_open_V),  f(c.lift_second_offset_V),  f(c.lift_gain_per_V),  f(c.lift_break_ratio),
+          f(c.lower_open_V), f(c.lower_second_offset_V), f(c.lower_gain_per_V), f(c.lower_break_ratio),
+          f(c.valve_min_V),  f(c.valve_max_V),           f(c.valve_neutral_V)};
 }
 
 SmcParams smc_params(const double* v, const hil_calibration& c) {
@@ -170,8 +175,15 @@ SmcParams smc_params(const double* v, const hil_calibration& c) {
   s.k_per_s = f(v[2]);
   s.boundary_layer_psi = f(v[3]);
   s.period_s = f(c.period_s);
-  s.coeff = {f(c.smc_k0_N), f(c.smc_k1_per_speed_kg), f(c.smc_k2_Ns_per_m), f(c.smc_k3), f(c.smc_k4),
-             f(c.smc_k5),   f(c.smc_k6),              f(c.smc_k7),         f(c.hitch_force_per_draft)};
+  s.coeff = {f(c.smc_k0_N),
+             f(c.smc_k1_per_speed_kg),
+             f(c.smc_k2_Ns_per_m),
+             f(c.smc_k3),
+             f(c.smc_k4),
+             f(c.smc_k5),
+             f(c.smc_k6),
+             f(c.smc_k7),
+             f(c.hitch_force_per_draft)};
   s.depth_gain = f(c.depth_gain);
   s.plough_width_m = f(c.plough_width_m);
   s.piston_area_m2 = f(c.piston_area_m2);
@@ -222,10 +234,10 @@ PidParams pid_params(const double* v, const hil_calibration& c) {
   return q;
 }
 
-const hil_controller_descriptor kSmcDescriptor = SmcAdapter::descriptor(
-    "smc", "sliding-mode slip control (the paper's SMVSC, eq. 12-17)", kSmcParams.data(), "N");
-const hil_controller_descriptor kFuzzyPidDescriptor = FuzzyAdapter::descriptor(
-    "fuzzy-pid", "incremental fuzzy PID (the paper's comparison)", kFuzzyParams.data(), "V");
+const hil_controller_descriptor kSmcDescriptor =
+    SmcAdapter::descriptor("smc", "sliding-mode slip control (the paper's SMVSC, eq. 12-17)", kSmcParams.data(), "N");
+const hil_controller_descriptor kFuzzyPidDescriptor =
+    FuzzyAdapter::descriptor("fuzzy-pid", "incremental fuzzy PID (the paper's comparison)", kFuzzyParams.data(), "V");
 const hil_controller_descriptor kPidDescriptor =
     PidAdapter::descriptor("pid", "positional PID with anti-windup (baseline)", kPidParams.data(), "V");
 

@@ -1,8 +1,8 @@
 #include "hil/ecu/config.hpp"
 
 #include <algorithm>
-#include <cmath>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <limits>
 #include <string>
@@ -41,9 +41,8 @@ EcuConfig::Section read_controller_section(TomlReader& root, const std::string& 
     for (std::uint32_t i = 0; i < builtin->param_count; ++i) {
       const auto& p = builtin->params[i];
       if (!t.has(p.name)) continue;  // the default
-      const double v = (p.flags & HIL_PARAM_BOOLEAN) != 0
-                           ? (t.boolean(p.name, p.description) ? 1.0 : 0.0)
-                           : t.number(p.name, p.unit, p.min, p.max, p.description);
+      const double v = (p.flags & HIL_PARAM_BOOLEAN) != 0 ? (t.boolean(p.name, p.description) ? 1.0 : 0.0)
+                                                          : t.number(p.name, p.unit, p.min, p.max, p.description);
       s.values.emplace_back(p.name, v);
     }
     t.finish();
@@ -132,9 +131,10 @@ std::vector<double> controller_parameters(const EcuConfig& ecu, const Controller
     const int i = type.param_index(key);
     if (i < 0) {
       std::string known;
-      for (std::uint32_t k = 0; k < d.param_count; ++k) known += std::string(known.empty() ? "" : ", ") + d.params[k].name;
-      throw ConfigError(where + ": " + type.origin() + " has no parameter " + key + " (it has: " +
-                        (known.empty() ? "none" : known) + ")");
+      for (std::uint32_t k = 0; k < d.param_count; ++k)
+        known += std::string(known.empty() ? "" : ", ") + d.params[k].name;
+      throw ConfigError(where + ": " + type.origin() + " has no parameter " + key +
+                        " (it has: " + (known.empty() ? "none" : known) + ")");
     }
     const auto& p = d.params[i];
     const bool whole = (p.flags & (HIL_PARAM_BOOLEAN | HIL_PARAM_INTEGER)) != 0;
@@ -169,9 +169,10 @@ void check_controller_sections(const EcuConfig& ecu, std::span<const ControllerT
   }
   for (const auto& s : ecu.controller_sections) {
     if (!known(s.name)) {
-      throw ConfigError(ecu.path.string() + ": [" + s.name + "] is no section of the ECU (control, calibration, "
-                        "inputs, output_stage) nor of a controller it holds (" + names +
-                        "): a typo, or a plugin that is not loaded (--controller plugin:PATH)");
+      throw ConfigError(ecu.path.string() + ": [" + s.name +
+                        "] is no section of the ECU (control, calibration, "
+                        "inputs, output_stage) nor of a controller it holds (" +
+                        names + "): a typo, or a plugin that is not loaded (--controller plugin:PATH)");
     }
   }
   for (const auto& [dotted, value] : ecu.controller_overrides) {

@@ -167,9 +167,8 @@ ControllerType ControllerType::resolve(std::string_view spec, const fs::path& ba
   const auto get_fn = reinterpret_cast<hil_controller_get_fn>(get_sym);
   const std::uint32_t version = version_fn();
   if (version != HIL_CONTROLLER_ABI_VERSION) {
-    throw ConfigError(where + ": built for controller ABI version " + std::to_string(version) +
-                      ", this bench's is " + std::to_string(HIL_CONTROLLER_ABI_VERSION) +
-                      " (rebuild it against this bench's SDK)");
+    throw ConfigError(where + ": built for controller ABI version " + std::to_string(version) + ", this bench's is " +
+                      std::to_string(HIL_CONTROLLER_ABI_VERSION) + " (rebuild it against this bench's SDK)");
   }
   const hil_controller_descriptor* chosen = nullptr;
   std::string names;
@@ -180,7 +179,8 @@ ControllerType ControllerType::resolve(std::string_view spec, const fs::path& ba
     names += std::string(names.empty() ? "" : ", ") + d->name;
     if (chosen == nullptr && (wanted.empty() || wanted == d->name)) chosen = d;
   }
-  if (names.empty()) throw ConfigError(where + ": the library has no controller (" HIL_CONTROLLER_GET_SYMBOL "(0) is NULL)");
+  if (names.empty())
+    throw ConfigError(where + ": the library has no controller (" HIL_CONTROLLER_GET_SYMBOL "(0) is NULL)");
   if (chosen == nullptr) throw ConfigError(where + ": no controller named " + wanted + " (it has: " + names + ")");
   return ControllerType(std::move(lib), chosen, path);
 }

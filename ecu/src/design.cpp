@@ -1,9 +1,9 @@
 #include "hil/ecu/design.hpp"
 
 #include <cmath>
+#include <optional>
 #include <string>
 
-#include <optional>
 #include "hil/plant/config.hpp"
 
 namespace hil::ecu {

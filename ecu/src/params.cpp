@@ -10,8 +10,8 @@ namespace hil::ecu {
 ParamTable::ParamTable(const std::array<const ControllerType*, kControllerSlots>& slots) {
   params_.push_back({1, "target_slip", "1", 0.0, 0.9, "target slip", kNodeOwner, 0, true});
   params_.push_back({2, "enable", "0/1", 0.0, 1.0, "slip control enabled (0/1)", kNodeOwner, 0, true});
-  params_.push_back({3, "controller", "id", 0.0, 3.0, "controller: 0 smc, 1 fuzzy PID, 2 PID, 3 the plugin",
-                     kNodeOwner, 0, true});
+  params_.push_back(
+      {3, "controller", "id", 0.0, 3.0, "controller: 0 smc, 1 fuzzy PID, 2 PID, 3 the plugin", kNodeOwner, 0, true});
   for (std::size_t slot = 0; slot < slots.size(); ++slot) {
     const ControllerType* t = slots[slot];
     if (t == nullptr) continue;

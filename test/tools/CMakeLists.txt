@@ -108,3 +108,10 @@ add_test(NAME plugins_on_the_command_line
   COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_plugins_cli.py $<TARGET_FILE:hil> ${HIL_SOURCE_DIR}
           $<TARGET_FILE_DIR:faulty_none> ${CMAKE_CURRENT_BINARY_DIR}/plugins_cli)
 set_tests_properties(plugins_on_the_command_line PROPERTIES LABELS integration TIMEOUT 300)
+
+# docs/controllers.md's walkthrough run as written (install the SDK, build the C example out of
+# tree, hil offline, hil test, hil paper --seeds 20 with its row).
+add_test(NAME docs_writing_your_own_controller
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_docs_controllers.py ${HIL_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/docs_controllers)
+set_tests_properties(docs_writing_your_own_controller PROPERTIES LABELS integration TIMEOUT 1500 RUN_SERIAL TRUE)

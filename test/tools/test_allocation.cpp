@@ -43,7 +43,8 @@ TEST(Allocation, NoAllocationPerControlPeriodInTheWholeLoop) {
   // The built-ins, and controllers loaded from libraries (the ABI's path through dlopen).
   const std::string builtins_plugin = std::string("plugin:") + HIL_BUILTINS_PLUGIN + "#smc";
   const std::string c_plugin = std::string("plugin:") + HIL_PLUGIN_DIR + "/faulty_none.so#well";
-  for (const std::string& c : {std::string("smc"), std::string("fuzzy-pid"), std::string("pid"), builtins_plugin, c_plugin}) {
+  for (const std::string& c :
+       {std::string("smc"), std::string("fuzzy-pid"), std::string("pid"), builtins_plugin, c_plugin}) {
     const auto short_run = allocations_of_a_run(c, 10.0);
     const auto long_run = allocations_of_a_run(c, 110.0);
     EXPECT_GT(short_run, 0u);  // the counter counts (a run's set-up allocates)

@@ -108,7 +108,8 @@ bool same_bits(const std::vector<hil_lcm::plant_state_t>& a, const std::vector<h
 TEST(Plugins, TheBuiltInsLoadedAsAPluginGiveTheirResultsBitForBit) {
   for (const char* name : {"smc", "fuzzy-pid", "pid"}) {
     const auto builtin = series(name, "paper_a_soil_pulse_30s", 12.0);
-    const auto loaded = series(std::string("plugin:") + HIL_BUILTINS_PLUGIN + "#" + name, "paper_a_soil_pulse_30s", 12.0);
+    const auto loaded =
+        series(std::string("plugin:") + HIL_BUILTINS_PLUGIN + "#" + name, "paper_a_soil_pulse_30s", 12.0);
     ASSERT_EQ(builtin.size(), 1200u);
     EXPECT_TRUE(same_bits(builtin, loaded)) << name;
   }
@@ -151,10 +152,10 @@ TEST(Plugins, TheEcuGuardPutsAMisbehavingControllerIntoTheSafeState) {
     const char* name;
     ecu::ControllerFaultCause cause;
   };
-  for (const Case c : {Case{"nan", ecu::ControllerFaultCause::kNonFiniteOutput},
-                       Case{"out-of-range", ecu::ControllerFaultCause::kOutputOutOfRange},
-                       Case{"fails", ecu::ControllerFaultCause::kStepFailed},
-                       Case{"slow", ecu::ControllerFaultCause::kOverBudget}}) {
+  for (const Case c :
+       {Case{"nan", ecu::ControllerFaultCause::kNonFiniteOutput},
+        Case{"out-of-range", ecu::ControllerFaultCause::kOutputOutOfRange},
+        Case{"fails", ecu::ControllerFaultCause::kStepFailed}, Case{"slow", ecu::ControllerFaultCause::kOverBudget}}) {
     const auto r = run_faulty(c.name, 2.0);
     EXPECT_EQ(r.run.ecu_controller_faults, 1u) << c.name;
     EXPECT_EQ(r.run.ecu_controller_fault_cause, c.cause) << c.name;
@@ -184,7 +185,8 @@ TEST(Plugins, TheEcuGuardPutsAMisbehavingControllerIntoTheSafeState) {
     bool status_flag = false;
     for (const auto& f : r.frames) {
       db::EcuStatus st;
-      if (f.frame.id != db::EcuStatus::kId || bridge::decode_frame(f.frame, st).status != bridge::codec::DecodeStatus::kOk) {
+      if (f.frame.id != db::EcuStatus::kId ||
+          bridge::decode_frame(f.frame, st).status != bridge::codec::DecodeStatus::kOk) {
         continue;
       }
       if (static_cast<double>(f.t_ns) * 1e-9 > 2.2) status_flag = status_flag || st.controller_fault;

@@ -60,8 +60,8 @@ void add_offline_command(CLI::App& app) {
                  "hil offline: %s with %s, profile %s, seed %llu: %.1f s simulated in %.3f s CPU (%.0fx real time); "
                  "CVODE %lld steps, %lld RHS, %lld Jacobians, %lld re-inits (%lld for early input changes); "
                  "controller step %.2f us worst (CPU)\n",
-                 r.scenario.c_str(), r.controller_origin.c_str(), r.profile.c_str(), static_cast<unsigned long long>(r.seed),
-                 r.plant.simulated_s, r.cpu_s, r.plant.simulated_s / r.cpu_s,
+                 r.scenario.c_str(), r.controller_origin.c_str(), r.profile.c_str(),
+                 static_cast<unsigned long long>(r.seed), r.plant.simulated_s, r.cpu_s, r.plant.simulated_s / r.cpu_s,
                  static_cast<long long>(r.plant.work.steps), static_cast<long long>(r.plant.work.rhs_evals),
                  static_cast<long long>(r.plant.work.jacobian_evals), static_cast<long long>(r.plant.work.reinits),
                  static_cast<long long>(r.plant.work.input_restarts),

@@ -23,12 +23,12 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
-#include "hil/ecu/design.hpp"
 #include "hil/bridge/fault_bus.hpp"
 #include "hil/bridge/open_bus.hpp"
 #include "hil/bridge/records.hpp"
 #include "hil/bridge/telemetry.hpp"
 #include "hil/ecu/config.hpp"
+#include "hil/ecu/design.hpp"
 #include "hil/plant/config.hpp"
 #include "hil/plant/scenario.hpp"
 #include "hil/runtime/json.hpp"
@@ -178,8 +178,7 @@ void add_run_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("run", "HIL run: plantd and ecud as separate processes on a CAN bus");
   cmd->add_option("--can", o->can, std::string(bridge::kBusSpecHelp) + "; can0 with a real ECU")->capture_default_str();
   cmd->add_option("--scenario", o->scenario, "scenario file")->required();
-  cmd->add_option("--controller", o->controller, kControllerHelp)
-      ->capture_default_str();
+  cmd->add_option("--controller", o->controller, kControllerHelp)->capture_default_str();
   cmd->add_option("--ecu-can", o->ecu_can,
                   "run ecud on this bus and join it to --can through the fault gateway (hil-gatewayd), which applies "
                   "the scenario's bus faults; needed when the scenario has any");
@@ -544,7 +543,8 @@ void add_run_command(CLI::App& app) {
     if (o->json) {
       std::printf("%s\n", json.dump().c_str());
     } else {
-      tools::print_metrics_table(stdout, {{controller_name + (o->lockstep ? " (HIL lockstep)" : " (HIL real time)"), m}});
+      tools::print_metrics_table(stdout,
+                                 {{controller_name + (o->lockstep ? " (HIL lockstep)" : " (HIL real time)"), m}});
     }
     if (runtime::stop_requested()) throw CommandResult{kExitInterrupted};
     // A daemon the scenario killed ends with SIGKILL; that is the test, not a failure.

@@ -17,11 +17,11 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
-#include "hil/ecu/controller_abi.hpp"
 #include "hil/bridge/candump.hpp"
 #include "hil/bridge/open_bus.hpp"
 #include "hil/bridge/records.hpp"
 #include "hil/ecu/config.hpp"
+#include "hil/ecu/controller_abi.hpp"
 #include "hil/plant/config.hpp"
 #include "hil/runtime/output.hpp"
 #include "hil/runtime/process.hpp"

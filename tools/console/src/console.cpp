@@ -124,7 +124,8 @@ struct Console::Impl {
   std::vector<std::string> controller_names = bridge::controller_names();
   // The name of the controller in slot `id` (the plugin's if it has one), or "?".
   [[nodiscard]] std::string controller_name(int id) const {
-    if (id >= 0 && static_cast<std::size_t>(id) < bridge::kControllerCount) return bridge::controller_names()[static_cast<std::size_t>(id)];
+    if (id >= 0 && static_cast<std::size_t>(id) < bridge::kControllerCount)
+      return bridge::controller_names()[static_cast<std::size_t>(id)];
     if (id == static_cast<int>(ecu::kPluginSlot)) return plugin ? std::string(plugin->name()) : "plugin";
     return "?";
   }
@@ -337,17 +338,17 @@ struct Console::Impl {
         for (int b = 0; b < 8; ++b) {
           if ((static_cast<unsigned>(ecu->fault_flags) >> b & 1U) != 0) flags.push_back(kFaultFlagBits[b]);
         }
-        j["ecu"] =
-            Json{{"state", ecu->state >= 0 && ecu->state < 3 ? kEcuStates[ecu->state] : "?"},
-                 {"controller", controller_name(ecu->controller_id)},
-                 {"controller_fault", ecu->controller_fault != 0 ? ecu::to_string(static_cast<ecu::ControllerFaultCause>(
-                                                                       ecu->controller_fault))
-                                                                 : ""},
-                 {"enabled", ecu->enabled != 0},
-                 {"fault_flags", flags},
-                 {"periods_in_safe", ecu->periods_in_safe},
-                 {"sensor_frames_rejected", ecu->sensor_frames_rejected},
-                 {"host_commands", ecu->host_commands}};
+        j["ecu"] = Json{
+            {"state", ecu->state >= 0 && ecu->state < 3 ? kEcuStates[ecu->state] : "?"},
+            {"controller", controller_name(ecu->controller_id)},
+            {"controller_fault", ecu->controller_fault != 0
+                                     ? ecu::to_string(static_cast<ecu::ControllerFaultCause>(ecu->controller_fault))
+                                     : ""},
+            {"enabled", ecu->enabled != 0},
+            {"fault_flags", flags},
+            {"periods_in_safe", ecu->periods_in_safe},
+            {"sensor_frames_rejected", ecu->sensor_frames_rejected},
+            {"host_commands", ecu->host_commands}};
       }
       if (plant) {
         j["plant"] = Json{{"valve_forced_neutral", plant->valve_forced_neutral != 0},
@@ -529,8 +530,8 @@ struct Console::Impl {
       if (child && child->running()) return reply(req, false, "a run is going on: stop it first");
       folder = o.out / (fs::path(scenario).stem().string() + "-" + controller + "-" + timestamp());
       std::vector<std::string> argv = {
-          o.hil.string(), "run",      "--can", o.can,           "--scenario", (o.scenarios / scenario).string(),
-          "--controller", spec,       "--out", folder.string(), "--lcm-url",  o.lcm_url};
+          o.hil.string(), "run", "--can", o.can,           "--scenario", (o.scenarios / scenario).string(),
+          "--controller", spec,  "--out", folder.string(), "--lcm-url",  o.lcm_url};
       if (!o.ecu_can.empty()) argv.insert(argv.end(), {"--ecu-can", o.ecu_can});
       if (duration > 0) argv.insert(argv.end(), {"--duration", std::to_string(duration)});
       fs::create_directories(o.out);

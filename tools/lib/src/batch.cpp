@@ -18,9 +18,8 @@
 
 #include <sys/wait.h>
 
-#include "hil/ecu/design.hpp"
-#include "hil/tools/paper_config.hpp"
 #include "hil/bridge/records.hpp"
+#include "hil/ecu/design.hpp"
 #include "hil/runtime/clock.hpp"
 #include "hil/runtime/output.hpp"
 #include "hil/runtime/process.hpp"

@@ -56,14 +56,15 @@ PaperConfig::Row read_row(TomlReader& t, const std::string& label, const std::fi
 // it has one, this one's [comparison].
 PaperConfig load_extension(TomlReader& root, const std::filesystem::path& path) {
   const std::string base = root.any_string("extends", "the paper config this one adds rows to, relative to this file");
-  const std::filesystem::path base_path = std::filesystem::path(base).is_absolute() ? std::filesystem::path(base)
-                                                                                     : path.parent_path() / base;
+  const std::filesystem::path base_path =
+      std::filesystem::path(base).is_absolute() ? std::filesystem::path(base) : path.parent_path() / base;
   PaperConfig c = load_paper_config(base_path);
   if (root.has("controllers")) {
     auto t = root.section("controllers");
     for (const auto& label : t.keys()) {
       for (const auto& row : c.controllers) {
-        if (row.label == label) throw runtime::ConfigError(t.where(label) + ": " + base_path.string() + " has this row already");
+        if (row.label == label)
+          throw runtime::ConfigError(t.where(label) + ": " + base_path.string() + " has this row already");
       }
       c.controllers.push_back(read_row(t, label, path));
     }

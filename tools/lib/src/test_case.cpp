@@ -8,8 +8,8 @@
 
 #include "hil/bridge/can_db.hpp"
 #include "hil/bridge/controllers.hpp"
-#include "hil/ecu/controller_abi.hpp"
 #include "hil/bridge/records.hpp"
+#include "hil/ecu/controller_abi.hpp"
 #include "hil/runtime/toml_reader.hpp"
 
 namespace hil::tools {

@@ -8,8 +8,6 @@
 // library and the reason); ControllerInstance's reset/step/get/set are real-time safe.
 #pragma once
 
-#include <hil/controller_abi.h>
-
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -17,6 +15,8 @@
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include <hil/controller_abi.h>
 
 namespace hil::ecu {
 
@@ -69,10 +69,10 @@ class ControllerType {
 // Why the ECU stopped trusting its controller (ControllerFault), in telemetry as this number.
 enum class ControllerFaultCause : std::uint8_t {
   kNone = 0,
-  kNonFiniteOutput = 1,  // valve voltage NaN or infinite
-  kOutputOutOfRange = 2, // outside the valve's drive range
-  kStepFailed = 3,       // step() returned nonzero
-  kOverBudget = 4,       // step() took longer than the ECU's step budget (CPU time)
+  kNonFiniteOutput = 1,   // valve voltage NaN or infinite
+  kOutputOutOfRange = 2,  // outside the valve's drive range
+  kStepFailed = 3,        // step() returned nonzero
+  kOverBudget = 4,        // step() took longer than the ECU's step budget (CPU time)
 };
 [[nodiscard]] const char* to_string(ControllerFaultCause c) noexcept;
 

@@ -29,7 +29,7 @@ struct OfflineRun {
   std::uint64_t ecu_controller_faults = 0;  // the ECU's guard tripped (docs/controllers.md)
   ecu::ControllerFaultCause ecu_controller_fault_cause = ecu::ControllerFaultCause::kNone;
   ecu::ControllerStepTiming ecu_step_timing;  // CPU time of the controller's steps (thread CPU time)
-  std::uint64_t plant_neutral_ticks = 0;  // command timeout / start-up recovery
+  std::uint64_t plant_neutral_ticks = 0;      // command timeout / start-up recovery
   double cpu_s = 0.0;
   bridge::InjectorCounters injector;  // the scenario's bus faults
 };
