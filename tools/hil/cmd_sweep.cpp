@@ -108,7 +108,15 @@ void add_sweep_command(CLI::App& app) {
         // A row per controller, labelled with its name (a plugin's: its descriptor's).
         const auto type = ecu::ControllerType::resolve(c);
         const std::string label(type.name());
-        if (!rows.insert(label).second) continue;
+        if (!rows.insert(label).second) {
+          for (const auto& r : spec.rows) {
+            if (r.label == label && r.controller != type.canonical_spec()) {
+              throw runtime::ConfigError("--controller " + c + ": a row named " + label + " is " + r.controller +
+                                         " already (use a batch file to name the rows)");
+            }
+          }
+          continue;
+        }
         spec.rows.push_back({label, type.canonical_spec(), std::filesystem::absolute(o->ecu)});
       }
       for (const auto& s : o->sets) spec.grid.push_back(parse_sweep_axis(s));
