@@ -261,6 +261,7 @@ void EcuNode::run_period(std::int64_t now_ns, std::uint8_t echo) noexcept {
     const std::int64_t cost = runtime::thread_cpu_ns() - t0;
     step_timing_.last_ns = cost;
     step_timing_.max_ns = std::max(step_timing_.max_ns, cost);
+    step_timing_.total_ns += cost;
     ++step_timing_.steps;
     u = outputs_.valve_V;
     ControllerFaultCause cause = ControllerFaultCause::kNone;

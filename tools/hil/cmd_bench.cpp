@@ -15,6 +15,7 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -94,7 +95,7 @@ std::optional<Json> run_python(const std::string& python, const std::vector<std:
 
 void add_bench_command(CLI::App& app) {
   struct Options {
-    std::string plant, ecu, refsim_dir, python = "/usr/bin/python3";
+    std::string plant, ecu, refsim_dir, python = "/usr/bin/python3", controller = "smc";
     int repeat = 3, rt_priority = 0;
     double rt_seconds = 10.0;
     bool json = false, mlock = false, no_python = false;
@@ -121,9 +122,13 @@ void add_bench_command(CLI::App& app) {
       ->check(CLI::Range(0, 99));
   cmd->add_flag("--mlockall", o->mlock, "lock the process's memory for the real-time run");
   cmd->add_flag("--json", o->json, "print one JSON object instead of the table");
+  cmd->add_option("--controller", o->controller, std::string("the closed loops' controller: ") + kControllerHelp)
+      ->capture_default_str();
   cmd->callback([o] {
     const auto plant_cfg = plant::load_plant_config(o->plant);
     const auto ecu_cfg = ecu::load_ecu_config(o->ecu);
+    const auto controller = ecu::ControllerType::resolve(o->controller);
+    const std::string spec = controller.canonical_spec();
     const auto dir = runtime::default_config_dir();
     const auto paper = plant::load_scenario(dir / "scenarios" / "paper_a_soil_pulse_50s.toml");
     const auto refsim = plant::load_scenario(dir / "scenarios" / "refsim_open_loop.toml");
@@ -132,13 +137,22 @@ void add_bench_command(CLI::App& app) {
     const auto bench = plant::load_profile(plant::profile_path("bench"));
     bool failed = false;
 
-    // 1. Throughput.
+    // 1. Throughput; the controller's step cost as the ECU measures it (CPU time of its thread).
     std::vector<Throughput> rows;
+    ecu::ControllerStepTiming step;
     for (const auto* profile : {&ideal, &bench}) {
-      Throughput t{"closed loop, paper exp. a 50 s, SMC, " + profile->name + " profile", paper.duration_s, {}, 0, 0};
+      Throughput t{"closed loop, paper exp. a 50 s, " + std::string(controller.name()) + ", " + profile->name +
+                       " profile",
+                   paper.duration_s,
+                   {},
+                   0,
+                   0};
       std::vector<double> speeds;
       for (int k = 0; k < o->repeat; ++k) {
-        const auto r = tools::run_offline(plant_cfg, ecu_cfg, paper, "smc", *profile, 1);
+        const auto r = tools::run_offline(plant_cfg, ecu_cfg, paper, spec, *profile, 1);
+        step.steps += r.ecu_step_timing.steps;
+        step.total_ns += r.ecu_step_timing.total_ns;
+        step.max_ns = std::max(step.max_ns, r.ecu_step_timing.max_ns);
         failed = failed || r.plant.counters.failed_ticks != 0;
         speeds.push_back(r.plant.simulated_s / std::max(r.cpu_s, 1e-9));
         t.steps = r.plant.work.steps;
@@ -182,7 +196,7 @@ void add_bench_command(CLI::App& app) {
         s.duration_s = duration;
         NullSink sink;
         const auto before = runtime::allocation_count();
-        (void)tools::run_offline(plant_cfg, ecu_cfg, s, "smc", bench, 3, &sink);
+        (void)tools::run_offline(plant_cfg, ecu_cfg, s, spec, bench, 3, &sink);
         return runtime::allocation_count() - before;
       };
       (void)count(1.0);
@@ -193,7 +207,7 @@ void add_bench_command(CLI::App& app) {
     // 4. Real time in this process.
     std::optional<tools::RealtimeRun> rt;
     if (o->rt_seconds > 0) {
-      rt = tools::run_realtime_in_process(plant_cfg, ecu_cfg, paper, "smc", bench, 1, o->rt_seconds,
+      rt = tools::run_realtime_in_process(plant_cfg, ecu_cfg, paper, spec, bench, 1, o->rt_seconds,
                                           {o->mlock, o->rt_priority, -1});
       failed = failed || rt->failed_ticks != 0;
     }
@@ -207,6 +221,19 @@ void add_bench_command(CLI::App& app) {
       return std::nullopt;
     }();
 
+    const double step_mean_us =
+        step.steps > 0 ? static_cast<double>(step.total_ns) * 1e-3 / static_cast<double>(step.steps) : 0.0;
+    // The step's figure includes the two reads of the thread's CPU clock around it (a system call):
+    // their own cost, measured here, is the floor under it.
+    const double clock_floor_us = [] {
+      std::vector<std::int64_t> d(2001);
+      for (auto& x : d) {
+        const std::int64_t t0 = runtime::thread_cpu_ns();
+        x = runtime::thread_cpu_ns() - t0;
+      }
+      std::nth_element(d.begin(), d.begin() + 1000, d.end());
+      return static_cast<double>(d[1000]) * 1e-3;
+    }();
     if (o->json) {
       Json j;
       Json th = Json::array();
@@ -222,6 +249,11 @@ void add_bench_command(CLI::App& app) {
       j["ratio_vs_lsoda"] = lsoda_speed ? Json(open.speed.median / *lsoda_speed) : Json(nullptr);
       j["ratio_vs_python_rk4"] = rk4_speed ? Json(open.speed.median / *rk4_speed) : Json(nullptr);
       j["allocations_per_period"] = allocs_per_period ? Json(*allocs_per_period) : Json(nullptr);
+      j["controller_step"] = Json{{"controller", controller.origin()},
+                                  {"steps", step.steps},
+                                  {"mean_us", step_mean_us},
+                                  {"max_us", static_cast<double>(step.max_ns) * 1e-3},
+                                  {"clock_read_floor_us", clock_floor_us}};
       if (rt) {
         j["realtime"] = Json{{"seconds", o->rt_seconds},
                              {"fifo_priority", o->rt_priority},
@@ -258,6 +290,11 @@ void add_bench_command(CLI::App& app) {
       } else {
         std::printf("Allocations per control period: not counted in this build (sanitizers)\n");
       }
+      std::printf(
+          "Controller step, %s (CPU time of the ECU's thread, %llu steps): mean %.2f us, worst %.2f us "
+          "(of which the clock reads: %.2f us; hil_micro_bench times the bare step)\n",
+          controller.origin().c_str(), static_cast<unsigned long long>(step.steps), step_mean_us,
+          static_cast<double>(step.max_ns) * 1e-3, clock_floor_us);
       if (rt) {
         std::printf("Real time in this process, %.0f s, plant tick %.1f ms + ECU %.0f ms threads, %s%s:\n",
                     o->rt_seconds, plant_cfg.integrator.tick_s * 1e3, ecu_cfg.period_s * 1e3,

@@ -51,6 +51,7 @@ struct EcuNodeCounters {
 struct ControllerStepTiming {
   std::int64_t last_ns = 0;
   std::int64_t max_ns = 0;
+  std::int64_t total_ns = 0;
   std::uint64_t steps = 0;
 };
 
