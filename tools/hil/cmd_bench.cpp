@@ -141,12 +141,12 @@ void add_bench_command(CLI::App& app) {
     std::vector<Throughput> rows;
     ecu::ControllerStepTiming step;
     for (const auto* profile : {&ideal, &bench}) {
-      Throughput t{"closed loop, paper exp. a 50 s, " + std::string(controller.name()) + ", " + profile->name +
-                       " profile",
-                   paper.duration_s,
-                   {},
-                   0,
-                   0};
+      Throughput t{
+          "closed loop, paper exp. a 50 s, " + std::string(controller.name()) + ", " + profile->name + " profile",
+          paper.duration_s,
+          {},
+          0,
+          0};
       std::vector<double> speeds;
       for (int k = 0; k < o->repeat; ++k) {
         const auto r = tools::run_offline(plant_cfg, ecu_cfg, paper, spec, *profile, 1);
