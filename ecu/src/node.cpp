@@ -201,6 +201,41 @@ void EcuNode::handle_param(const bridge::CanFrame& fr, std::int64_t now_ns) noex
   send(out);
 }
 
+namespace {
+constexpr int kFirstOctave = 6;  // 64 ns
+int step_time_bin(std::int64_t ns) noexcept {
+  if (ns < (std::int64_t{1} << kFirstOctave)) return 0;
+  const auto v = static_cast<std::uint64_t>(ns);
+  const int octave = 63 - __builtin_clzll(v);
+  const int sub = static_cast<int>((v >> (octave - 3)) & 7U);
+  return std::min(ControllerStepTiming::kBins - 1, 8 * (octave - kFirstOctave) + sub);
+}
+}  // namespace
+
+void ControllerStepTiming::add(std::int64_t ns) noexcept {
+  last_ns = ns;
+  max_ns = std::max(max_ns, ns);
+  total_ns += ns;
+  ++steps;
+  ++histogram[static_cast<std::size_t>(step_time_bin(ns))];
+}
+
+double ControllerStepTiming::percentile_ns(double p) const noexcept {
+  if (steps == 0) return 0.0;
+  const double rank = std::clamp(p, 0.0, 100.0) / 100.0 * static_cast<double>(steps);
+  std::uint64_t seen = 0;
+  for (int b = 0; b < kBins; ++b) {
+    seen += histogram[static_cast<std::size_t>(b)];
+    if (static_cast<double>(seen) >= rank && histogram[static_cast<std::size_t>(b)] > 0) {
+      if (b == kBins - 1) return static_cast<double>(max_ns);
+      const int octave = kFirstOctave + b / 8;
+      const int sub = b % 8;
+      return std::min(static_cast<double>(max_ns), std::ldexp(8.0 + sub + 1.0, octave - 3));
+    }
+  }
+  return static_cast<double>(max_ns);
+}
+
 void EcuNode::run_period(std::int64_t now_ns, std::uint8_t echo) noexcept {
   ++counters_.periods;
   checker_.supervise(now_ns);
@@ -259,10 +294,7 @@ void EcuNode::run_period(std::int64_t now_ns, std::uint8_t echo) noexcept {
     const std::int64_t t0 = runtime::thread_cpu_ns();
     const std::int32_t rc = ctrl->step(in, outputs_);
     const std::int64_t cost = runtime::thread_cpu_ns() - t0;
-    step_timing_.last_ns = cost;
-    step_timing_.max_ns = std::max(step_timing_.max_ns, cost);
-    step_timing_.total_ns += cost;
-    ++step_timing_.steps;
+    step_timing_.add(cost);
     u = outputs_.valve_V;
     ControllerFaultCause cause = ControllerFaultCause::kNone;
     if (!std::isfinite(u)) {

@@ -20,10 +20,17 @@ PlantParams perturbed(const PlantParams& nominal, const MismatchSpec& m, std::ui
   std::mt19937_64 rng(derive_seed(seed, SeedStream::kMismatch));
   std::normal_distribution<double> normal(0.0, 1.0);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
-  out.cone_index_factor = std::exp(m.cone_index_sd * normal(rng));
-  out.vertical_ratio = m.vertical_ratio_min + (m.vertical_ratio_max - m.vertical_ratio_min) * uniform(rng);
-  out.depth_gain_factor = std::max(0.5, 1.0 + m.depth_gain_sd * normal(rng));
-  out.valve_lag_factor = std::max(0.2, 1.0 + m.valve_lag_sd * normal(rng));
+  if (m.fixed) {
+    out.cone_index_factor = m.fixed_cone_index_factor;
+    out.vertical_ratio = m.fixed_vertical_ratio;
+    out.depth_gain_factor = m.fixed_depth_gain_factor;
+    out.valve_lag_factor = m.fixed_valve_lag_factor;
+  } else {
+    out.cone_index_factor = std::exp(m.cone_index_sd * normal(rng));
+    out.vertical_ratio = m.vertical_ratio_min + (m.vertical_ratio_max - m.vertical_ratio_min) * uniform(rng);
+    out.depth_gain_factor = std::max(0.5, 1.0 + m.depth_gain_sd * normal(rng));
+    out.valve_lag_factor = std::max(0.2, 1.0 + m.valve_lag_sd * normal(rng));
+  }
   p.soil.cone_index_kPa *= out.cone_index_factor;
   p.soil.vertical_to_horizontal_ratio = out.vertical_ratio;
   p.hitch.depth_gain *= out.depth_gain_factor;
@@ -39,6 +46,7 @@ PlantAssembly::PlantAssembly(const PlantConfig& cfg, const Scenario& scenario, c
       profile_(profile),
       seed_(seed),
       soil_(scenario.soil_k, scenario.duration_s),
+      cone_(scenario.cone_index, scenario.duration_s),
       target_(scenario.target_slip, scenario.duration_s) {
   const auto& body = cfg.params.body;
   // The field of this run: from behind the plough at the start to beyond the front axle at the end.
@@ -75,7 +83,8 @@ PlantAssembly::PlantAssembly(const PlantConfig& cfg, const Scenario& scenario, c
     const double depth = op_.params.operating_point.depth_m;
     op_.x0[kStroke] = plant_->stroke_for_depth_m(depth + z_r * (1.0 + lever) - z_f * lever);
   }
-  integrator_ = std::make_unique<PlantIntegrator>(*plant_, soil_, cfg.integrator, op_.x0, op_.params.valve.neutral_V);
+  integrator_ =
+      std::make_unique<PlantIntegrator>(*plant_, soil_, cone_, cfg.integrator, op_.x0, op_.params.valve.neutral_V);
 }
 
 std::int64_t PlantAssembly::ticks_for(double duration_s) const {

@@ -95,6 +95,14 @@ PlantRun PlantExecutive::run(const PlantPacing& pacing) {
   PlantRun r;
   r.series.reserve(static_cast<std::size_t>(settings_.periods) + 1);
   r.soil_edges = signal_edges(plant_.soil(), duration_s);
+  {
+    // The cone index's edges are disturbance edges too (a wet patch begins): the metrics judge
+    // the response to them as to the soil resistance's.
+    const auto cone = signal_edges(plant_.cone_index(), duration_s);
+    r.soil_edges.insert(r.soil_edges.end(), cone.begin(), cone.end());
+    std::sort(r.soil_edges.begin(), r.soil_edges.end());
+    r.soil_edges.erase(std::unique(r.soil_edges.begin(), r.soil_edges.end()), r.soil_edges.end());
+  }
   r.target_edges = signal_edges(plant_.target_slip(), duration_s);
   EdgeEvents soil_events(r.soil_edges, hil_lcm::run_event_t::SOIL_EDGE, plant_.soil());
   EdgeEvents target_events(r.target_edges, hil_lcm::run_event_t::TARGET_EDGE, plant_.target_slip());

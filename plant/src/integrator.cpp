@@ -155,10 +155,11 @@ struct PlantIntegrator::Sundials {
   }
 };
 
-PlantIntegrator::PlantIntegrator(const TractorPlant& plant, const Signal& soil, const IntegratorSettings& settings,
-                                 const State& x0, double valve_voltage_V)
+PlantIntegrator::PlantIntegrator(const TractorPlant& plant, const Signal& soil, const Signal& cone_index,
+                                 const IntegratorSettings& settings, const State& x0, double valve_voltage_V)
     : plant_(plant),
       soil_(soil),
+      cone_(cone_index),
       settings_(settings),
       s_(std::make_unique<Sundials>()),
       x_(x0),
@@ -204,20 +205,25 @@ PlantIntegrator::PlantIntegrator(const TractorPlant& plant, const Signal& soil, 
 PlantIntegrator::~PlantIntegrator() = default;
 
 double PlantIntegrator::soil_k_N_per_m2() const noexcept { return soil_.value(time_s()); }
+double PlantIntegrator::cone_index_factor() const noexcept { return cone_.value(time_s()); }
 
 PlantOutputs PlantIntegrator::outputs() const noexcept {
-  return plant_.outputs(x_, PlantInputs{valve_voltage_V_, soil_k_N_per_m2()});
+  return plant_.outputs(x_, PlantInputs{valve_voltage_V_, soil_k_N_per_m2(), cone_index_factor()});
 }
 
 SensedSignals PlantIntegrator::sensed() const noexcept {
-  return plant_.sensed(x_, PlantInputs{valve_voltage_V_, soil_k_N_per_m2()});
+  return plant_.sensed(x_, PlantInputs{valve_voltage_V_, soil_k_N_per_m2(), cone_index_factor()});
+}
+
+double PlantIntegrator::next_breakpoint(double t_s) const noexcept {
+  return std::min(soil_.next_breakpoint(t_s), cone_.next_breakpoint(t_s));
 }
 
 int PlantIntegrator::rhs(double t, const double* y, double* ydot) const noexcept {
   ++rhs_evals_;
   const Eigen::Map<const State> x(y);
   State dx;
-  plant_.derivatives(x, PlantInputs{valve_voltage_V_, soil_.value(t)}, dx);
+  plant_.derivatives(x, PlantInputs{valve_voltage_V_, soil_.value(t), cone_.value(t)}, dx);
   if (!dx.allFinite()) return 1;  // recoverable: CVODE retries with a smaller step
   Eigen::Map<State> out(ydot);
   out = dx;
@@ -293,8 +299,8 @@ StepStatus PlantIntegrator::step_ticks(std::int64_t n) noexcept {
   const double t_end = static_cast<double>(tick_ + n) * settings_.tick_s;
   WorkCounters work{};
   const std::int64_t rhs_at_start = rhs_evals_, jac_at_start = jacobian_evals_, reinits_at_start = reinits_;
-  // The soil signal's next breakpoint after the present time.
-  const double bp_first = soil_.next_breakpoint(t0 + kBreakpointSnap_s);
+  // The input signals' next breakpoint after the present time.
+  const double bp_first = next_breakpoint(t0 + kBreakpointSnap_s);
   if (!reinit_pending_ && integrated_to_s() >= t_end - kBreakpointSnap_s) {
     // CVODE is already past this tick (the input was held): its interpolant gives the state.
     CVodeGetDky(s_->cvode, t_end, 0, s_->y);
@@ -337,7 +343,7 @@ StepStatus PlantIntegrator::step_ticks(std::int64_t n) noexcept {
       t = tout;
       if (split) {
         reinit(t);  // the input jumps (or kinks) here: restart the multistep history
-        bp = soil_.next_breakpoint(t + kBreakpointSnap_s);
+        bp = next_breakpoint(t + kBreakpointSnap_s);
       } else if (std::abs(bp - t_end) <= kBreakpointSnap_s) {
         reinit_pending_ = true;  // at the end of this call
       }

@@ -92,8 +92,8 @@ double TractorPlant::engine_torque_Nm(double w) const noexcept {
 }
 
 TractorPlant::AxleForces TractorPlant::axle_forces(double slip, double draft_N, double vertical_N, double draft_depth_m,
-                                                   double accel_mps2, double rear_dynamic_N,
-                                                   double front_dynamic_N) const noexcept {
+                                                   double accel_mps2, double rear_dynamic_N, double front_dynamic_N,
+                                                   double cone_index_factor) const noexcept {
   const auto& b = p_.body;
   const auto& t = p_.traction;
   const double g = b.gravity_mps2;
@@ -111,8 +111,8 @@ TractorPlant::AxleForces TractorPlant::axle_forces(double slip, double draft_N, 
   const auto mobility = [&](const TyreParams& tyre, double axle_load_N) {
     const double w = std::max(0.5 * axle_load_N, kMinTyreLoad_N);  // per tyre
     const double deflection = w / tyre.vertical_stiffness_N_per_m;
-    const double bn = p_.soil.cone_index_kPa * tyre.section_width_m * tyre.overall_diameter_m / (w / 1000.0) *
-                      (1.0 + 5.0 * deflection / tyre.section_height_m) /
+    const double bn = p_.soil.cone_index_kPa * cone_index_factor * tyre.section_width_m * tyre.overall_diameter_m /
+                      (w / 1000.0) * (1.0 + 5.0 * deflection / tyre.section_height_m) /
                       (1.0 + 3.0 * tyre.section_width_m / tyre.overall_diameter_m);
     return std::max(bn, t.min_mobility_number);
   };
@@ -213,7 +213,7 @@ void TractorPlant::derivatives(const State& x, const PlantInputs& u, State& dxdt
   // reached while ploughing), so a tractor that bogs down stops and stays stopped.
   const double resisting = std::clamp(v / kStallSpeed_mps, 0.0, 1.0);
   for (int pass = 0; pass < kWeightTransferPasses; ++pass) {
-    f = axle_forces(slip, draft, vertical, draft_depth, accel, dyn_r, dyn_f);
+    f = axle_forces(slip, draft, vertical, draft_depth, accel, dyn_r, dyn_f, u.cone_index_factor);
     accel = (f.drive_force_N - (f.rear_rolling_N + f.front_rolling_N + draft) * resisting) / d_.total_mass_kg;
   }
   // 7. Engine and driveline (rigid, governed diesel in the selected gear).

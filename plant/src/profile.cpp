@@ -18,7 +18,7 @@ std::filesystem::path profile_path(const std::string& name_or_path) {
 }
 
 Profile load_profile(const std::filesystem::path& path, std::vector<runtime::ParamDoc>* docs) {
-  TomlReader root = TomlReader::open(path, docs);
+  TomlReader root = TomlReader::open_layered(path, docs);
   Profile p;
   p.name = path.stem().string();
   p.path = path;
@@ -148,6 +148,16 @@ Profile load_profile(const std::filesystem::path& path, std::vector<runtime::Par
     m.vertical_ratio_max = t.number("vertical_ratio_max", "1", 0, 1, "R_V / R_H, highest");
     m.depth_gain_sd = t.number("depth_gain_sd", "1", 0, 0.5, "relative hitch ratio error, 1 sigma");
     m.valve_lag_sd = t.number("valve_lag_sd", "1", 0, 0.5, "relative valve time constant error, 1 sigma");
+    if (t.has("draw")) {
+      m.fixed =
+          t.string("draw", {"random", "fixed"}, "random: a plant drawn per seed; fixed: the factors below") == "fixed";
+    }
+    if (m.fixed) {
+      m.fixed_cone_index_factor = t.number("cone_index_factor", "1", 0.2, 5, "the plant's cone index / nominal");
+      m.fixed_vertical_ratio = t.number("vertical_ratio", "1", 0, 1, "the plant's R_V / R_H");
+      m.fixed_depth_gain_factor = t.number("depth_gain_factor", "1", 0.5, 2, "the plant's hitch ratio / nominal");
+      m.fixed_valve_lag_factor = t.number("valve_lag_factor", "1", 0.2, 5, "the plant's valve time constant / nominal");
+    }
     t.finish();
     if (m.vertical_ratio_max < m.vertical_ratio_min) {
       throw ConfigError(t.where("vertical_ratio_max") + " must be >= vertical_ratio_min");

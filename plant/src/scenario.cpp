@@ -116,6 +116,20 @@ Scenario load_scenario_at_depth(const std::filesystem::path& path, int depth) {
   if (!have_base || root.has("target_slip")) {
     s.target_slip = read_signal(root.section("target_slip"), Range{"1", 0.0, 0.9}, dir);
   }
+  if (!have_base) {
+    s.cone_index.kind = SignalSpec::Kind::kConstant;
+    s.cone_index.value = 1.0;
+  }
+  if (root.has("cone_index")) {
+    s.cone_index = read_signal(root.section("cone_index"), Range{"1", 0.2, 5.0}, dir);
+    const Signal probe(s.cone_index, s.duration_s);
+    if (probe.value(0.0) != 1.0) {
+      throw ConfigError(root.where("cone_index") +
+                        ": the factor must be 1 at t = 0 (the operating point is set on the "
+                        "calibrated soil); it is " +
+                        std::to_string(probe.value(0.0)));
+    }
+  }
   for (auto& f : bridge::read_faults(root, s.duration_s)) s.faults.push_back(std::move(f));
   for (const auto& f : s.faults) {
     if (f.start_ns > std::llround(s.duration_s * 1e9)) {
@@ -135,7 +149,7 @@ Scenario load_scenario(const std::filesystem::path& path) { return load_scenario
 
 std::vector<std::filesystem::path> scenario_data_files(const Scenario& s) {
   std::vector<std::filesystem::path> files;
-  for (const auto* spec : {&s.soil_k, &s.target_slip}) {
+  for (const auto* spec : {&s.soil_k, &s.target_slip, &s.cone_index}) {
     if (spec->kind == SignalSpec::Kind::kTable) files.push_back(spec->table_file);
   }
   return files;

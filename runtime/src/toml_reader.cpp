@@ -90,6 +90,63 @@ TomlReader TomlReader::open(const std::filesystem::path& path, std::vector<Param
   }
 }
 
+namespace {
+
+void merge_over(toml::table& base, const toml::table& top) {
+  for (const auto& [key, node] : top) {
+    auto* below = base.get(key);
+    if (below != nullptr && below->is_table() && node.is_table()) {
+      merge_over(*below->as_table(), *node.as_table());
+    } else {
+      base.insert_or_assign(key, node);
+    }
+  }
+}
+
+toml::table parse_layered_one(const std::filesystem::path& path) {
+  if (!std::filesystem::exists(path)) throw ConfigError(path.string() + ": no such file");
+  try {
+    return toml::parse_file(path.string());
+  } catch (const toml::parse_error& e) {
+    std::ostringstream s;
+    s << path.string() << ":" << e.source().begin.line << ":" << e.source().begin.column
+      << ": TOML syntax error: " << e.description();
+    throw ConfigError(s.str());
+  }
+}
+
+toml::table parse_layered(const std::filesystem::path& path, int depth) {
+  toml::table t = parse_layered_one(path);
+  const auto* base = t.get("base");
+  if (base == nullptr) return t;
+  if (!base->is_string()) throw ConfigError(path.string() + ": base: expected a file name (a string)");
+  if (depth >= 8) throw ConfigError(path.string() + ": base: files based on each other more than 8 deep (a cycle?)");
+  const auto base_path = (path.parent_path() / std::filesystem::path(base->as_string()->get())).lexically_normal();
+  toml::table merged = parse_layered(base_path, depth + 1);
+  t.erase("base");
+  merge_over(merged, t);
+  return merged;
+}
+
+}  // namespace
+
+std::vector<std::filesystem::path> layered_files(const std::filesystem::path& path) {
+  std::vector<std::filesystem::path> out{path};
+  for (int depth = 0; depth < 8; ++depth) {
+    const toml::table t = parse_layered_one(out.back());
+    const auto* base = t.get("base");
+    if (base == nullptr || !base->is_string()) break;
+    out.push_back((out.back().parent_path() / std::filesystem::path(base->as_string()->get())).lexically_normal());
+  }
+  return out;
+}
+
+TomlReader TomlReader::open_layered(const std::filesystem::path& path, std::vector<ParamDoc>* docs) {
+  auto root = std::make_shared<const toml::table>(parse_layered(path, 0));
+  const toml::table* t = root.get();
+  return TomlReader(std::move(root), t, std::make_shared<const std::filesystem::path>(path), "", docs);
+}
+
 TomlReader TomlReader::parse(std::string_view text, const std::string& name) {
   auto p = std::make_shared<const std::filesystem::path>(name);
   try {

@@ -1,4 +1,4 @@
-add_executable(hil main.cpp cmd_plant.cpp cmd_params.cpp cmd_offline.cpp cmd_paper.cpp cmd_sweep.cpp cmd_smc.cpp cmd_run.cpp cmd_can.cpp cmd_report.cpp cmd_bench.cpp cmd_test.cpp cmd_soak.cpp cmd_fault.cpp cmd_batch.cpp cmd_set.cpp cmd_console.cpp)
+add_executable(hil main.cpp cmd_plant.cpp cmd_params.cpp cmd_offline.cpp cmd_paper.cpp cmd_sweep.cpp cmd_smc.cpp cmd_run.cpp cmd_can.cpp cmd_report.cpp cmd_bench.cpp cmd_test.cpp cmd_soak.cpp cmd_fault.cpp cmd_batch.cpp cmd_set.cpp cmd_console.cpp cmd_score.cpp)
 target_link_libraries(hil PRIVATE hil_tools CLI11::CLI11 hil_warnings)
 target_link_libraries(hil PRIVATE hil_can_bus hil_console)
 # `hil bench` counts allocations per control period (the counter interposes malloc: a relaxed

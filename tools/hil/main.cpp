@@ -59,6 +59,7 @@ int main(int argc, char** argv) {
     hil::cli::add_fault_command(app);
     hil::cli::add_batch_commands(app);
     hil::cli::add_merge_command(app);
+    hil::cli::add_score_command(app);
     hil::cli::add_set_get_commands(app);
     hil::cli::add_console_command(app);
     try {

@@ -12,6 +12,9 @@ add_library(hil_tools STATIC
   src/statistics.cpp
   src/test_case.cpp
   src/batch.cpp
-  src/batch_report.cpp)
+  src/batch_report.cpp
+  src/kpis.cpp
+  src/suite.cpp
+  src/score_report.cpp)
 target_include_directories(hil_tools PUBLIC include)
 target_link_libraries(hil_tools PUBLIC hil_plant hil_ecu_design hil_ecu_node hil_runtime CLI11::CLI11 PRIVATE hil_warnings)

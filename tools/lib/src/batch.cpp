@@ -27,6 +27,7 @@
 #include "hil/runtime/toml_reader.hpp"
 #include "hil/tools/offline.hpp"
 #include "hil/tools/paper_config.hpp"
+#include "hil/tools/suite.hpp"
 
 namespace hil::tools {
 
@@ -211,9 +212,32 @@ void write_metrics_section(std::string& out, const MetricsSettings& m) {
 BatchSpec load_batch(const fs::path& path) {
   TomlReader root = TomlReader::open(path);
   BatchSpec s;
-  s.report = root.string("report", {"sweep", "paper"}, "what the merge makes of the runs") == "paper"
-                 ? BatchReport::Paper
-                 : BatchReport::Sweep;
+  const auto report = root.string("report", {"sweep", "paper", "score"}, "what the merge makes of the runs");
+  s.report = report == "paper" ? BatchReport::Paper : report == "score" ? BatchReport::Score : BatchReport::Sweep;
+  if (s.report == BatchReport::Score) {
+    const auto suite = relative_to(path, root.any_string("suite", "the benchmark suite's folder"));
+    const auto split = root.string("split", {"dev", "test"}, "the suite's seeds: dev (tuning) or test (the score)");
+    std::uint64_t seeds = 0;
+    if (root.has("seeds")) seeds = static_cast<std::uint64_t>(root.integer("seeds", 1, 1000000, "seeds of the split"));
+    for (const char* k : {"seed_first", "plant_config", "profile", "duration_s"}) {
+      if (root.has(k)) root.skip(k);  // the suite's (batch_text writes them for the record)
+    }
+    std::vector<BatchSpec::Row> rows;
+    auto t = root.section("controllers");
+    for (const auto& label : t.keys()) {
+      check_id_part(t, label, "controller row");
+      auto r = t.section(label);
+      BatchSpec::Row row{label, row_controller(r, path), {}};
+      row.ecu_config = r.has("ecu_config") ? relative_to(path, r.any_string("ecu_config", "tuning file"))
+                                           : runtime::default_config_dir() / "ecu.toml";
+      r.finish();
+      rows.push_back(std::move(row));
+    }
+    t.finish();
+    if (root.has("metrics")) root.skip("metrics");
+    root.finish();
+    return score_batch(suite, split, seeds, std::move(rows));
+  }
   s.plant_config = root.has("plant_config") ? relative_to(path, root.any_string("plant_config", "plant parameter file"))
                                             : runtime::default_config_dir() / "plant.toml";
   if (root.has("profile")) {
@@ -298,11 +322,51 @@ BatchSpec paper_batch(const fs::path& paper_config, const fs::path& plant_config
   return s;
 }
 
+BatchSpec score_batch(const fs::path& suite_path, const std::string& split_name, std::uint64_t seeds,
+                      std::vector<BatchSpec::Row> rows) {
+  const Suite suite = load_suite(suite_path);
+  const auto& split = suite.split(split_name);
+  BatchSpec s;
+  s.report = BatchReport::Score;
+  s.suite = suite.dir;
+  s.split = split_name;
+  s.plant_config = suite.plant_config;
+  s.profile = suite.families.front().runs.front().profile.string();
+  s.seed_first = split.first;
+  s.seeds = seeds > 0 ? std::min(seeds, split.count) : split.count;
+  s.metrics = suite.metrics;
+  for (std::size_t f = 0; f < suite.families.size(); ++f) {
+    for (const auto& r : suite.families[f].runs) s.scenarios.push_back({r.key, r.scenario, r.profile, f});
+  }
+  // The reference first; a row of the same label and inputs is the reference itself (dropped).
+  s.rows.push_back({suite.reference.label, suite.reference.controller, suite.reference.ecu_config});
+  for (auto& r : rows) {
+    if (r.label == suite.reference.label) {
+      if (r.controller == suite.reference.controller &&
+          fs::absolute(r.ecu_config).lexically_normal() == suite.reference.ecu_config) {
+        continue;
+      }
+      throw ConfigError("controller row " + r.label + ": the suite's reference has this label; name the row otherwise");
+    }
+    for (const auto& o : s.rows) {
+      if (o.label == r.label) {
+        throw ConfigError("controller row " + r.label + ": two rows of one label (--label names them)");
+      }
+    }
+    s.rows.push_back(std::move(r));
+  }
+  return s;
+}
+
 std::string batch_text(const BatchSpec& s) {
   std::string out =
       "# A batch of offline runs, as hil keeps it in its batch folder (docs/scale.md). `hil batch run` runs\n"
       "# it (or a shard of it), `hil merge` makes its table.\n";
-  out += std::string("report = ") + (s.report == BatchReport::Paper ? "\"paper\"" : "\"sweep\"") + "\n";
+  out += std::string("report = ") +
+         (s.report == BatchReport::Paper   ? "\"paper\""
+          : s.report == BatchReport::Score ? "\"score\""
+                                           : "\"sweep\"") +
+         "\n";
   out += "plant_config = " + toml_string(s.plant_config.string()) + "\n";
   out += "profile = " + toml_string(s.profile) + "\n";
   out += "seed_first = " + std::to_string(s.seed_first) + "\n";
@@ -310,6 +374,16 @@ std::string batch_text(const BatchSpec& s) {
   out += "duration_s = " + toml_number(s.duration_s) + "\n";
   if (s.report == BatchReport::Paper) {
     out += "paper_config = " + toml_string(s.paper_config.string()) + "\n";
+    return out;
+  }
+  if (s.report == BatchReport::Score) {
+    out += "suite = " + toml_string(s.suite.string()) + "\n";
+    out += "split = " + toml_string(s.split) + "\n";
+    for (const auto& r : s.rows) {
+      out += "\n[controllers." + r.label + "]\n";
+      out += "controller = " + toml_string(r.controller) + "\n";
+      out += "ecu_config = " + toml_string(r.ecu_config.string()) + "\n";
+    }
     return out;
   }
   out += "\n[scenarios]\n";
@@ -340,10 +414,21 @@ BatchContext::BatchContext(BatchSpec spec) : spec_(std::move(spec)) {
   plant_ = plant::load_plant_config(spec_.plant_config);
   const auto profile_file = plant::profile_path(spec_.profile);
   profile_ = plant::load_profile(profile_file);
+  std::map<fs::path, std::size_t> profile_of;  // each profile file loaded once
+  std::vector<std::string> scenario_profile_bytes;
   for (const auto& sc : spec_.scenarios) {
     auto scenario = plant::load_scenario(sc.file);
     if (spec_.duration_s > 0.0) scenario.duration_s = spec_.duration_s;
     scenarios_.push_back(std::move(scenario));
+    if (sc.profile.empty()) {
+      profiles_.push_back(profile_);
+      scenario_profile_bytes.emplace_back();
+    } else {
+      profiles_.push_back(plant::load_profile(sc.profile));
+      std::string b;
+      for (const auto& f : runtime::layered_files(sc.profile)) b += file_bytes(f);
+      scenario_profile_bytes.push_back(std::move(b));
+    }
   }
   // Every grid point of every row, loaded (a grid key that ecu.toml does not have is an error here).
   std::vector<std::vector<std::pair<std::string, double>>> point_overrides(points_);
@@ -369,7 +454,7 @@ BatchContext::BatchContext(BatchSpec spec) : spec_(std::move(spec)) {
   // What every run depends on besides its own settings.
   Hash common;
   common.add(build_id());
-  common.add(spec_.report == BatchReport::Paper ? "paper" : "sweep");
+  common.add(spec_.report == BatchReport::Paper ? "paper" : spec_.report == BatchReport::Score ? "score" : "sweep");
   common.add(file_bytes(spec_.plant_config));
   common.add(file_bytes(profile_file));
   common.add_number(spec_.duration_s);
@@ -405,6 +490,7 @@ BatchContext::BatchContext(BatchSpec spec) : spec_(std::move(spec)) {
           run.id = spec_.scenarios[s].key + "." + spec_.rows[r].label + gp + ".s" + std::to_string(run.seed);
           Hash h = common;
           h.add(scenario_bytes[s]);
+          if (!scenario_profile_bytes[s].empty()) h.add(scenario_profile_bytes[s]);
           h.add(ecu_bytes[r]);
           h.add(spec_.rows[r].controller);
           h.add(controller_bytes[r]);
@@ -436,7 +522,8 @@ void BatchContext::execute(const BatchRun& run, const fs::path& dir) const {
   const auto& scenario = scenarios_[run.scenario];
   std::unique_ptr<bridge::LcmLogSink> sink;
   if (run.keep_telemetry) sink = std::make_unique<bridge::LcmLogSink>((folder / "telemetry.lcm").string());
-  const auto r = run_offline(plant_, ecu_config(run), scenario, row.controller, profile_, run.seed, sink.get());
+  const auto r =
+      run_offline(plant_, ecu_config(run), scenario, row.controller, profiles_[run.scenario], run.seed, sink.get());
   if (sink) sink->flush();
   if (r.plant.stopped_by_signal) {
     throw std::runtime_error("stopped by a signal at t = " + std::to_string(r.plant.simulated_s) +
@@ -445,6 +532,26 @@ void BatchContext::execute(const BatchRun& run, const fs::path& dir) const {
   const auto m = compute_metrics(r.plant.series, r.plant.soil_edges, r.plant.target_edges, spec_.metrics);
   if (run.keep_telemetry) bridge::write_plant_records(folder / "plant.csv", r.plant.series);
   if (spec_.report == BatchReport::Paper) write_series(folder / kSeriesFile, r.plant.series);
+  runtime::Json kpis = runtime::Json::object(), compute = runtime::Json::object();
+  if (spec_.report == BatchReport::Score) {
+    // The plots' series at 10 Hz (every 10th control period of 10 ms): enough for a band over seeds.
+    std::vector<hil_lcm::plant_state_t> coarse;
+    const auto every = static_cast<std::size_t>(std::max(1L, std::lround(0.1 / ecu_config(run).period_s)));
+    for (std::size_t i = 0; i < r.plant.series.size(); i += every) coarse.push_back(r.plant.series[i]);
+    write_series(folder / kSeriesFile, coarse);
+    KpiSettings ks;
+    ks.valve_min_V = plant_.params.valve.min_V;
+    ks.valve_max_V = plant_.params.valve.max_V;
+    ks.period_s = ecu_config(run).period_s;
+    const auto v = compute_kpis(r.plant.series, m, r.ecu_periods_in_safe, ks);
+    for (int k = 0; k < kKpiCount; ++k) {
+      const double x = v[static_cast<std::size_t>(k)];
+      kpis[std::string(kpi_info(k).key)] = std::isfinite(x) ? runtime::Json(x) : runtime::Json(nullptr);
+    }
+    compute = runtime::Json{{"step_time_p99_us", r.ecu_step_timing.percentile_ns(99.0) * 1e-3},
+                            {"step_time_max_us", static_cast<double>(r.ecu_step_timing.max_ns) * 1e-3},
+                            {"steps", r.ecu_step_timing.steps}};
+  }
   auto overrides = runtime::Json::object();
   for (const auto& [key, value] : run.overrides) overrides[key] = value;
   char host[256] = "";
@@ -462,6 +569,8 @@ void BatchContext::execute(const BatchRun& run, const fs::path& dir) const {
                         {"simulated_s", r.plant.simulated_s},
                         {"failed_ticks", r.plant.counters.failed_ticks},
                         {"ecu_periods_in_safe", r.ecu_periods_in_safe},
+                        {"kpis", kpis},
+                        {"compute", compute},
                         {"cpu_s", r.cpu_s},
                         {"host", host},
                         {"pid", static_cast<long long>(getpid())}};
@@ -495,6 +604,14 @@ std::optional<RunResult> BatchContext::result(const BatchRun& run, const fs::pat
   r.cpu_s = j.value("cpu_s", 0.0);
   r.simulated_s = j.value("simulated_s", 0.0);
   r.failed_ticks = j.value("failed_ticks", std::int64_t{0});
+  if (spec_.report == BatchReport::Score) {
+    const auto& k = j["kpis"];
+    if (!k.is_object()) return std::nullopt;
+    for (int i = 0; i < kKpiCount; ++i) r.kpis[static_cast<std::size_t>(i)] = json_number(k, kpi_info(i).key.data());
+    const auto& c = j["compute"];
+    r.step_time_p99_us = c.is_object() ? c.value("step_time_p99_us", 0.0) : 0.0;
+    r.step_time_max_us = c.is_object() ? c.value("step_time_max_us", 0.0) : 0.0;
+  }
   if (with_series) {
     try {
       r.series = read_series(folder / kSeriesFile);

@@ -14,6 +14,7 @@
 #include "hil/runtime/output.hpp"
 #include "hil/tools/paper_config.hpp"
 #include "hil/tools/report.hpp"
+#include "hil/tools/score.hpp"
 #include "hil/tools/statistics.hpp"
 
 namespace hil::tools {
@@ -479,6 +480,8 @@ MergedBatch merge_batch(const BatchContext& ctx, const fs::path& dir) {
   if (!out.missing.empty()) return out;
   if (ctx.spec().report == BatchReport::Paper) {
     merge_paper(ctx, dir, out);
+  } else if (ctx.spec().report == BatchReport::Score) {
+    merge_score(ctx, dir, out);
   } else {
     merge_sweep(ctx, dir, out);
   }

@@ -47,12 +47,19 @@ struct EcuNodeCounters {
   std::uint64_t controller_faults = 0;  // ControllerFault entries (bad output, failed or slow step)
 };
 
-// What the last controller step cost (CPU time of the ECU's thread) and the worst so far.
+// What the last controller step cost (CPU time of the ECU's thread), the worst so far, and every
+// step's cost in a histogram: 8 bins per octave from 64 ns (a bin is at most 12.5 % wide) to
+// 2^26 ns, the first and last bins open-ended. Fixed size: real-time safe.
 struct ControllerStepTiming {
+  static constexpr int kBins = 160;
   std::int64_t last_ns = 0;
   std::int64_t max_ns = 0;
   std::int64_t total_ns = 0;
   std::uint64_t steps = 0;
+  std::array<std::uint32_t, kBins> histogram{};
+  void add(std::int64_t ns) noexcept;
+  // The upper edge of the histogram bin that holds the p-th percentile (p in [0, 100]); 0 without steps.
+  [[nodiscard]] double percentile_ns(double p) const noexcept;
 };
 
 // The ECU's parameters reachable over ParamSet/ParamAck: params.hpp (ids in docs/can-protocol.md).

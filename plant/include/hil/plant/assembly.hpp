@@ -36,6 +36,7 @@ class PlantAssembly {
   // The plant's own operating state (after the perturbation): what the ECU must NOT calibrate from.
   [[nodiscard]] const OperatingState& operating_state() const { return op_; }
   [[nodiscard]] const Signal& soil() const { return soil_; }
+  [[nodiscard]] const Signal& cone_index() const { return cone_; }
   [[nodiscard]] const Signal& target_slip() const { return target_; }
   [[nodiscard]] const Scenario& scenario() const { return scenario_; }
   [[nodiscard]] const Profile& profile() const { return profile_; }
@@ -53,6 +54,7 @@ class PlantAssembly {
   OperatingState op_;
   std::unique_ptr<TractorPlant> plant_;
   Signal soil_;
+  Signal cone_;
   Signal target_;
   std::unique_ptr<PlantIntegrator> integrator_;
 };

@@ -46,10 +46,10 @@ const char* to_string(StepStatus s) noexcept;
 
 class PlantIntegrator {
  public:
-  // `plant` and `soil` must outlive the integrator. Throws std::runtime_error if SUNDIALS set-up
-  // fails or the settings are invalid.
-  PlantIntegrator(const TractorPlant& plant, const Signal& soil, const IntegratorSettings& settings, const State& x0,
-                  double valve_voltage_V);
+  // `plant`, `soil` and `cone_index` (the factor on the cone index) must outlive the integrator.
+  // Throws std::runtime_error if SUNDIALS set-up fails or the settings are invalid.
+  PlantIntegrator(const TractorPlant& plant, const Signal& soil, const Signal& cone_index,
+                  const IntegratorSettings& settings, const State& x0, double valve_voltage_V);
   ~PlantIntegrator();
   PlantIntegrator(const PlantIntegrator&) = delete;
   PlantIntegrator& operator=(const PlantIntegrator&) = delete;
@@ -71,6 +71,7 @@ class PlantIntegrator {
   const State& state() const noexcept { return x_; }
   double valve_voltage_V() const noexcept { return valve_voltage_V_; }
   double soil_k_N_per_m2() const noexcept;
+  double cone_index_factor() const noexcept;
   PlantOutputs outputs() const noexcept;
   [[nodiscard]] SensedSignals sensed() const noexcept;
   const WorkCounters& last_tick_work() const noexcept { return last_; }
@@ -86,6 +87,8 @@ class PlantIntegrator {
 
  private:
   void reinit(double t) noexcept;
+  // The first time > t_s where an input signal (soil, cone index) jumps or kinks.
+  [[nodiscard]] double next_breakpoint(double t_s) const noexcept;
   [[nodiscard]] double integrated_to_s() const noexcept;
   void set_step_bound(std::int64_t ticks) noexcept;
   std::int64_t new_steps() noexcept;  // CVODE steps since the last call
@@ -93,6 +96,7 @@ class PlantIntegrator {
   struct Sundials;
   const TractorPlant& plant_;
   const Signal& soil_;
+  const Signal& cone_;
   IntegratorSettings settings_;
   std::unique_ptr<Sundials> s_;
   State x_;

@@ -34,6 +34,9 @@ enum StateIndex : int {
 struct PlantInputs {
   double valve_voltage_V;
   double soil_k_N_per_m2;
+  // The scenario's factor on the soil's cone index (a wet patch < 1, a dry headland > 1): the
+  // tyres' mobility number, so traction and rolling resistance, at both axles.
+  double cone_index_factor = 1.0;
 };
 
 // Everything the model computes on the way to the derivatives; the outputs that sensors, metrics
@@ -131,8 +134,8 @@ class TractorPlant {
   // Axle loads and tyre forces for given soil forces and longitudinal acceleration; the tyres'
   // dynamic forces (body on its tyres over the ground profile) add to the static loads.
   [[nodiscard]] AxleForces axle_forces(double slip, double draft_N, double vertical_N, double draft_depth_m,
-                                       double accel_mps2, double rear_dynamic_N = 0.0,
-                                       double front_dynamic_N = 0.0) const noexcept;
+                                       double accel_mps2, double rear_dynamic_N = 0.0, double front_dynamic_N = 0.0,
+                                       double cone_index_factor = 1.0) const noexcept;
   // Engine torque on the governor line capped by the full-load curve.
   double engine_torque_Nm(double omega_rad_s) const noexcept;
   // Kinematic depth a_kin(x_L) (without the axle-drop term) and its inverse.

@@ -89,6 +89,10 @@ struct MismatchSpec {
   double vertical_ratio_min = 0.2, vertical_ratio_max = 0.2;  // lambda, uniform
   double depth_gain_sd = 0.0;                                 // relative, 1 sigma
   double valve_lag_sd = 0.0;                                  // relative, 1 sigma
+  // fixed: every seed's plant has these factors (a corner of the ranges above), not a draw.
+  bool fixed = false;
+  double fixed_cone_index_factor = 1.0, fixed_vertical_ratio = 0.2, fixed_depth_gain_factor = 1.0,
+         fixed_valve_lag_factor = 1.0;
 };
 
 struct Profile {
@@ -106,7 +110,8 @@ struct Profile {
   MismatchSpec mismatch;
 };
 
-// NAME (config/profiles/NAME.toml) or a path to a profile file.
+// NAME (config/profiles/NAME.toml) or a path to a profile file. A file may be based on another
+// (`base = "bench.toml"`, TomlReader::open_layered) and give only what differs.
 [[nodiscard]] std::filesystem::path profile_path(const std::string& name_or_path);
 [[nodiscard]] Profile load_profile(const std::filesystem::path& path, std::vector<runtime::ParamDoc>* docs = nullptr);
 

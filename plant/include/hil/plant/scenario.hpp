@@ -21,14 +21,17 @@ struct Scenario {
   double duration_s = 0.0;
   SignalSpec soil_k;       // soil specific resistance, N/m^2
   SignalSpec target_slip;  // 1
+  // Factor on the soil's cone index (1: the calibrated soil; a wet patch < 1, a dry headland > 1).
+  // Optional in the file ([cone_index]); it must be 1 at t = 0, where the operating point is set.
+  SignalSpec cone_index;
   std::vector<bridge::FaultSpec> faults;
   std::filesystem::path base;  // the scenario it is based on, if any
 };
 
 // The top-level keys of a scenario file, and the tables of a test case that only hil test reads
 // (each reader skips the other's).
-inline constexpr const char* kScenarioKeys[] = {"description", "base",  "duration_s", "soil_specific_resistance",
-                                                "target_slip", "faults"};
+inline constexpr const char* kScenarioKeys[] = {"description", "base",       "duration_s", "soil_specific_resistance",
+                                                "target_slip", "cone_index", "faults"};
 inline constexpr const char* kTestCaseTables[] = {"test", "expect"};
 
 [[nodiscard]] Scenario load_scenario(const std::filesystem::path& path);

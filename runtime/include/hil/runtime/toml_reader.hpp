@@ -39,11 +39,19 @@ struct ParamDoc {
 // The config/ folder of this source tree: $HIL_CONFIG_DIR if set, else the compiled-in one.
 std::filesystem::path default_config_dir();
 
+// The files open_layered reads for `path`: the file, its base, the base's base, ...
+[[nodiscard]] std::vector<std::filesystem::path> layered_files(const std::filesystem::path& path);
+
 class TomlReader {
  public:
   // Parses `path`; throws ConfigError with the parser's message and position on a syntax error.
   [[nodiscard]] static TomlReader open(const std::filesystem::path& path, std::vector<ParamDoc>* docs = nullptr,
                                        const std::vector<std::pair<std::string, double>>* overrides = nullptr);
+  // A file that may name another as its `base` (a string, relative to the file): the base's tables
+  // with this file's keys put over them, key by key (tables merged, values replaced), the base
+  // itself possibly based on another (8 deep at most). Errors name this file.
+  [[nodiscard]] static TomlReader open_layered(const std::filesystem::path& path,
+                                               std::vector<ParamDoc>* docs = nullptr);
   // The same over TOML text (a fault sent during a run); `name` stands for the file in errors.
   [[nodiscard]] static TomlReader parse(std::string_view text, const std::string& name);
   ~TomlReader();

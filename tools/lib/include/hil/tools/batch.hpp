@@ -21,6 +21,7 @@
 #include "hil/plant/profile.hpp"
 #include "hil/plant/scenario.hpp"
 #include "hil/runtime/json.hpp"
+#include "hil/tools/kpis.hpp"
 #include "hil/tools/metrics.hpp"
 
 namespace hil::tools {
@@ -28,11 +29,14 @@ namespace hil::tools {
 enum class BatchReport {
   Sweep,  // per controller row, grid point and scenario: metrics as means over the seeds
   Paper,  // Table 1 beside the paper's values, paired comparison, bands (config/paper.toml)
+  Score,  // the benchmark: a suite's families, KPIs and scores against its reference (suite.hpp)
 };
 
 struct BatchSpec {
   BatchReport report = BatchReport::Sweep;
   std::filesystem::path paper_config;  // Paper: the experiments, rows, metric settings, paper values
+  std::filesystem::path suite;         // Score: the suite's folder (its families, weights, reference)
+  std::string split;                   // Score: dev | test
   std::filesystem::path plant_config;
   std::string profile = "bench";  // a profile name (config/profiles) or file
   std::uint64_t seed_first = 1;
@@ -42,6 +46,8 @@ struct BatchSpec {
   struct Scenario {
     std::string key;  // part of the run ids
     std::filesystem::path file;
+    std::filesystem::path profile;  // Score: this scenario's profile file (else the batch's profile)
+    std::size_t family = 0;         // Score: its family in the suite
   };
   struct Row {
     std::string label;  // part of the run ids
@@ -64,6 +70,10 @@ struct BatchSpec {
 [[nodiscard]] BatchSpec paper_batch(const std::filesystem::path& paper_config,
                                     const std::filesystem::path& plant_config, const std::string& profile,
                                     std::uint64_t seed_first, std::uint64_t seeds, double duration_s);
+// The benchmark's batch: every run of `suite`'s families on the seeds of `split` (`seeds` > 0: only
+// the split's first `seeds`), for the reference row and `rows` (labels must differ from it).
+[[nodiscard]] BatchSpec score_batch(const std::filesystem::path& suite, const std::string& split, std::uint64_t seeds,
+                                    std::vector<BatchSpec::Row> rows);
 // The batch file a batch folder keeps: absolute paths; load_batch reads it back to the same spec.
 [[nodiscard]] std::string batch_text(const BatchSpec& spec);
 
@@ -87,6 +97,9 @@ struct RunResult {
   double simulated_s = 0.0;
   std::int64_t failed_ticks = 0;
   std::vector<hil_lcm::plant_state_t> series;
+  KpiValues kpis{};               // Score: the run's KPIs (kpis.hpp)
+  double step_time_p99_us = 0.0;  // Score: measured, varies (not in score.json)
+  double step_time_max_us = 0.0;
 };
 
 // A batch with its inputs loaded and checked once per process (every config file parsed, every
@@ -100,6 +113,8 @@ class BatchContext {
   [[nodiscard]] std::size_t points() const noexcept { return points_; }
   [[nodiscard]] const plant::Scenario& scenario(std::size_t i) const { return scenarios_.at(i); }
   [[nodiscard]] const plant::Profile& profile() const noexcept { return profile_; }
+  // The profile scenario `i` runs on (Score: its own; else the batch's).
+  [[nodiscard]] const plant::Profile& profile(std::size_t scenario) const { return profiles_.at(scenario); }
   // What a run depends on, hashed: a result with another key is stale and is run again.
   [[nodiscard]] const std::string& key(const BatchRun& run) const { return keys_.at(run.index); }
 
@@ -122,6 +137,7 @@ class BatchContext {
   std::size_t points_ = 1;
   plant::PlantConfig plant_;
   plant::Profile profile_;
+  std::vector<plant::Profile> profiles_;  // per scenario
   std::vector<plant::Scenario> scenarios_;
   std::vector<ecu::EcuConfig> ecu_;  // [row * points + point]
   std::vector<std::string> keys_;
