@@ -21,8 +21,9 @@ cmake -S "$ROOT" -B "$LINT_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DHIL_UNITY_BU
   -DPython3_EXECUTABLE=/usr/bin/python3 >/dev/null
 cmake --build "$LINT_DIR" --target hil_lcm_types hil_can_codec bridge_selftest_codec >/dev/null
 start=$(date +%s)
-# Every translation unit of ours in the compile database (not the generated codec sources).
-run-clang-tidy -p "$LINT_DIR" -j "$JOBS" -quiet "^$ROOT/(runtime|bridge|plant|ecu|tools|test)/" \
+# Every C++ translation unit of ours in the compile database (not the generated codec sources;
+# not the C test plugins, test/ecu/plugins/*.c, which follow C's conventions, not .clang-tidy's).
+run-clang-tidy -p "$LINT_DIR" -j "$JOBS" -quiet "^$ROOT/(runtime|bridge|plant|ecu|tools|test)/.*\.cpp$" \
   > "$LINT_DIR/clang-tidy.log" 2>&1 || true
 findings=$(grep -cE '(warning|error): ' "$LINT_DIR/clang-tidy.log" || true)
 log "clang-tidy: $findings findings in $(( $(date +%s) - start )) s (log: $LINT_DIR/clang-tidy.log)"

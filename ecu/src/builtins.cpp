@@ -64,7 +64,7 @@ template <class Ctrl>
 struct Builtin {
   Ctrl ctrl;
   std::array<double, HIL_CONTROLLER_MAX_PARAMS> values{};
-  std::uint8_t first_id;
+  std::uint8_t first_id = 0;
 };
 
 template <class Ctrl, std::uint8_t kFirstId, auto kMake, std::size_t kCount>

@@ -131,8 +131,9 @@ std::vector<double> controller_parameters(const EcuConfig& ecu, const Controller
     const int i = type.param_index(key);
     if (i < 0) {
       std::string known;
-      for (std::uint32_t k = 0; k < d.param_count; ++k)
+      for (std::uint32_t k = 0; k < d.param_count; ++k) {
         known += std::string(known.empty() ? "" : ", ") + d.params[k].name;
+      }
       throw ConfigError(where + ": " + type.origin() + " has no parameter " + key +
                         " (it has: " + (known.empty() ? "none" : known) + ")");
     }

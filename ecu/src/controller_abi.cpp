@@ -179,8 +179,9 @@ ControllerType ControllerType::resolve(std::string_view spec, const fs::path& ba
     names += std::string(names.empty() ? "" : ", ") + d->name;
     if (chosen == nullptr && (wanted.empty() || wanted == d->name)) chosen = d;
   }
-  if (names.empty())
+  if (names.empty()) {
     throw ConfigError(where + ": the library has no controller (" HIL_CONTROLLER_GET_SYMBOL "(0) is NULL)");
+  }
   if (chosen == nullptr) throw ConfigError(where + ": no controller named " + wanted + " (it has: " + names + ")");
   return ControllerType(std::move(lib), chosen, path);
 }

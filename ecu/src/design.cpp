@@ -11,8 +11,6 @@ namespace {
 float f(double v) { return static_cast<float>(v); }
 }  // namespace
 
-using runtime::ConfigError;
-
 SmcCoefficients derive_smc_coefficients(const plant::OperatingState& op) {
   const auto& p = op.params;
   const plant::TractorPlant plant(p);

@@ -341,6 +341,19 @@ def main() -> int:
                     cwd=faults_dir)
             log(p.stdout.rstrip())
 
+        log("== the C example scored by the benchmark (hil score, 2 seeds of the test split)")
+        out = work / "score of pi c"
+        p = run([hil, "score", "--controller", f"plugin:{libraries['pi_c']}", "--seeds", "2", "--out", str(out),
+                 "--progress", "none", "--json"])
+        score = json.loads(p.stdout)
+        labels = [r["label"] for r in score["rows"]]
+        if labels != ["reference_smc", "pi_c"] or not score["rows"][1]["plugin"]:
+            raise Failure(f"hil score: rows {labels}, expected the reference and the plugin pi_c")
+        pi_score = score["overall"]["pi_c"]["score"]
+        if not (isinstance(pi_score, float) and 0 < pi_score < 1000 and pi_score != 100.0):
+            raise Failure(f"hil score: the plugin's overall score is {pi_score}")
+        log(f"  pi_c overall {pi_score:.1f} against the reference's 100 (score.json in {out})")
+
         log("== results")
         for spec, m in results.items():
             log(f"  MAD {m['mad']:.5f}  variance {m['variance']:.3g}  max dev {m['max_dev']:.4f}  "

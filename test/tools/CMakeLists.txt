@@ -115,3 +115,16 @@ add_test(NAME docs_writing_your_own_controller
   COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_docs_controllers.py ${HIL_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/docs_controllers)
 set_tests_properties(docs_writing_your_own_controller PROPERTIES LABELS integration TIMEOUT 1500 RUN_SERIAL TRUE)
+
+# The benchmark's pieces: KPIs, the suite's freeze and expansion, profiles with a base, a fixed
+# mismatch, the cone index's physics (hil score end to end: test_score.py, test_slurm.py).
+add_executable(test_benchmark test_benchmark.cpp)
+target_compile_definitions(test_benchmark PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")
+target_link_libraries(test_benchmark PRIVATE hil_tools GTest::gtest_main hil_warnings)
+gtest_discover_tests(test_benchmark PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# hil score as a user runs it: a plugin row, resume, -j 1 = -j 2, compare, and its errors.
+add_test(NAME score_command
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_score.py $<TARGET_FILE:hil> ${HIL_SOURCE_DIR}
+          ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/score_work)
+set_tests_properties(score_command PROPERTIES LABELS integration TIMEOUT 600 RUN_SERIAL TRUE)

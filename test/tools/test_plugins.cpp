@@ -97,8 +97,15 @@ std::vector<hil_lcm::plant_state_t> series(const std::string& controller, const 
 
 bool same_bits(const std::vector<hil_lcm::plant_state_t>& a, const std::vector<hil_lcm::plant_state_t>& b) {
   if (a.size() != b.size()) return false;
+  // Field by field through the LCM encoding (the struct has padding: no memcmp).
+  std::vector<char> ea, eb;
   for (std::size_t i = 0; i < a.size(); ++i) {
-    if (std::memcmp(&a[i], &b[i], sizeof a[i]) != 0) return false;
+    ea.resize(static_cast<std::size_t>(a[i].getEncodedSize()));
+    eb.resize(static_cast<std::size_t>(b[i].getEncodedSize()));
+    if (ea.size() != eb.size()) return false;
+    (void)a[i].encode(ea.data(), 0, static_cast<int>(ea.size()));
+    (void)b[i].encode(eb.data(), 0, static_cast<int>(eb.size()));
+    if (ea != eb) return false;
   }
   return true;
 }

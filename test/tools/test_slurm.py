@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """A batch through a real Slurm cluster (docs/scale.md): this test starts a single-node cluster on
 localhost (Debian's munge and slurm-wlm: munged, slurmctld and slurmd, each with its own files in
-WORK_DIR, on free ports), submits a small sweep and the paper's experiments as array jobs with
-`hil ... --slurm`, and checks that the merged tables equal the local -j 1 and -j 2 runs bit for bit.
+WORK_DIR, on free ports), submits a small sweep, the paper's experiments and the benchmark (`hil score`, 2 seeds) as array
+jobs with `hil ... --slurm`, and checks that the merged tables (score.json, score.md, score.html)
+equal the local -j 1 and -j 2 runs bit for bit.
 It stops the cluster however it ends. Needs root (slurmd runs the jobs as their user) and the
 packages: exit 77 (SKIPPED) without them.
 
@@ -133,9 +134,11 @@ def main():
              "--duration", "10", "--seeds", "3", "--set", "smc.boundary_layer_psi=0.15,0.25",
              "--progress", "none"]
     paper = [hil, "paper", "--duration", "6", "--seeds", "2", "--progress", "none"]
+    score = [hil, "score", "--controller", "pid", "--seeds", "2", "--progress", "none"]
     local = {}
     for name, cmd, files in (("sweep", sweep, ["sweep.txt", "sweep.json"]),
-                             ("paper", paper, ["table.txt", "metrics.json", "a_smc_band.csv", "b_pid.csv"])):
+                             ("paper", paper, ["table.txt", "metrics.json", "a_smc_band.csv", "b_pid.csv"]),
+                             ("score", score, ["score.json", "score.md", "score.html"])):
         for j in ("1", "2"):
             p = subprocess.run(cmd + ["--out", os.path.join(work, f"{name}-j{j}"), "-j", j],
                                capture_output=True, text=True, timeout=600)
@@ -188,6 +191,17 @@ def main():
                       os.path.exists(os.path.join(out, f))
                       and read(os.path.join(out, f), "rb") == read(os.path.join(work, "paper-j1", f), "rb")
                       == read(os.path.join(work, "paper-j2", f), "rb"))
+            # The benchmark: the same score.json bytes from 4 array tasks.
+            out = os.path.join(work, "score-slurm")
+            p = subprocess.run(score + ["--out", out, "--slurm", "--slurm-wait", "--slurm-shards", "4"],
+                               capture_output=True, text=True, timeout=900, env=cluster.env)
+            check("hil score --slurm --slurm-wait: 4 array tasks run and the scorecard is merged (exit 0)",
+                  p.returncode == 0 and "reference_smc" in p.stdout, p.stderr[-500:] + cluster.log_tail())
+            for f in local["score"]:
+                check(f"the Slurm score's {f} equals the local -j 1 and -j 2 ones, bit for bit",
+                      os.path.exists(os.path.join(out, f))
+                      and read(os.path.join(out, f), "rb") == read(os.path.join(work, "score-j1", f), "rb")
+                      == read(os.path.join(work, "score-j2", f), "rb"))
     finally:
         cluster.stop()
 

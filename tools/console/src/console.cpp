@@ -124,8 +124,9 @@ struct Console::Impl {
   std::vector<std::string> controller_names = bridge::controller_names();
   // The name of the controller in slot `id` (the plugin's if it has one), or "?".
   [[nodiscard]] std::string controller_name(int id) const {
-    if (id >= 0 && static_cast<std::size_t>(id) < bridge::kControllerCount)
+    if (id >= 0 && static_cast<std::size_t>(id) < bridge::kControllerCount) {
       return bridge::controller_names()[static_cast<std::size_t>(id)];
+    }
     if (id == static_cast<int>(ecu::kPluginSlot)) return plugin ? std::string(plugin->name()) : "plugin";
     return "?";
   }

@@ -71,15 +71,17 @@ KpiValues compute_kpis(std::span<const hil_lcm::plant_state_t> series, const Met
       theoretical_m += 0.5 * (r.theoretical_speed_mps + p.theoretical_speed_mps) * (r.t_s - p.t_s);
     }
     // Reversals with a hysteresis: a move of more than it back from the last extreme.
-    if (direction >= 0 && u > extreme) extreme = u;
-    if (direction <= 0 && u < extreme) extreme = u;
-    if (direction >= 0 && u < extreme - s.reversal_hysteresis_V) {
-      if (direction > 0) ++reversals;
-      direction = -1;
+    const double h = s.reversal_hysteresis_V;
+    if (direction == 0) {
+      if (u > extreme + h || u < extreme - h) {
+        direction = u > extreme ? 1 : -1;
+        extreme = u;
+      }
+    } else if ((direction > 0 && u > extreme) || (direction < 0 && u < extreme)) {
       extreme = u;
-    } else if (direction <= 0 && u > extreme + s.reversal_hysteresis_V) {
-      if (direction < 0) ++reversals;
-      direction = 1;
+    } else if ((direction > 0 && u < extreme - h) || (direction < 0 && u > extreme + h)) {
+      ++reversals;
+      direction = -direction;
       extreme = u;
     }
   }

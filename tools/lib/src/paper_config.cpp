@@ -63,8 +63,9 @@ PaperConfig load_extension(TomlReader& root, const std::filesystem::path& path) 
     auto t = root.section("controllers");
     for (const auto& label : t.keys()) {
       for (const auto& row : c.controllers) {
-        if (row.label == label)
+        if (row.label == label) {
           throw runtime::ConfigError(t.where(label) + ": " + base_path.string() + " has this row already");
+        }
       }
       c.controllers.push_back(read_row(t, label, path));
     }

@@ -32,8 +32,8 @@ enum StateIndex : int {
 };
 
 struct PlantInputs {
-  double valve_voltage_V;
-  double soil_k_N_per_m2;
+  double valve_voltage_V = 0.0;
+  double soil_k_N_per_m2 = 0.0;
   // The scenario's factor on the soil's cone index (a wet patch < 1, a dry headland > 1): the
   // tyres' mobility number, so traction and rolling resistance, at both axles.
   double cone_index_factor = 1.0;
