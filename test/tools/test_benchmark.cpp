@@ -149,7 +149,7 @@ TEST(Profile, AFixedMismatchGivesEverySeedTheSamePlant) {
 }
 
 TEST(ConeIndex, AWetPatchRaisesTheSlipUntilTheHitchAnswers) {
-  // Ideal profile, the hitch held by the ECU's SMC: the wet patch (cone index x 0.65 from 5 to
+  // Ideal profile, the hitch held by the ECU's SMC: the wet patch (cone index x 0.75 from 5 to
   // 11 s) takes traction away; the slip rises above the target at its start and the controller
   // lifts the plough (a shallower depth) until it is back.
   const auto cfg = plant::load_plant_config(kSrc / "config" / "plant.toml");

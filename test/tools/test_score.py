@@ -32,10 +32,11 @@ def main():
     os.makedirs(work)
     lib = os.path.join(build, "ecu", "hil_builtins.so")
     base = [hil, "score", "--controller", f"plugin:{lib}#pid", "--label", "pid_plugin", "--controller", "fuzzy-pid",
+            "--ecu-config", "config/ecu.toml",  # relative to the working directory (the source tree)
             "--label", "fuzzy_pid",
             "--seeds", "2", "--progress", "none"]
     a = os.path.join(work, "score 'a'")  # a space and a quote in the path
-    p = run(base + ["--out", a, "-j", "2"])
+    p = run(base + ["--out", a, "-j", "2"], cwd=src)
     check("hil score with a plugin row and a built-in row exits 0 and prints the scorecard",
           p.returncode == 0 and "| pid_plugin |" in p.stdout and "| reference_smc | 100.0" in p.stdout,
           p.stderr[-400:])
@@ -50,15 +51,20 @@ def main():
           and all(o["low"] <= o["score"] <= o["high"] for o in score.get("overall", {}).values()))
     check("score.json names no path of this machine (portable): a plugin by its name and fingerprint",
           work not in read(os.path.join(a, "score.json"), "r") and build not in read(os.path.join(a, "score.json"), "r"))
-    again = run(base + ["--out", a, "-j", "2"])
+    again = run(base + ["--out", a, "-j", "2"], cwd=src)
     check("the same command again reuses every run and writes the same score.json bytes",
           again.returncode == 0 and "(0 run now" in again.stdout and read(os.path.join(a, "score.json")) == first,
           again.stdout[-300:])
     b = os.path.join(work, "j1")
-    q = run(base + ["--out", b, "-j", "1"])
+    q = run(base + ["--out", b, "-j", "1"], cwd=src)
     check("-j 1 and -j 2: score.json, score.md and score.html the same bytes",
           q.returncode == 0 and all(read(os.path.join(a, f)) == read(os.path.join(b, f))
                                     for f in ("score.json", "score.md", "score.html")))
+    os.remove(os.path.join(a, "score.json"))
+    mg = run([hil, "merge", a], cwd=work)  # elsewhere: batch.toml holds absolute paths
+    check("hil merge of the folder from another directory writes the same score.json",
+          mg.returncode == 0 and os.path.exists(os.path.join(a, "score.json"))
+          and read(os.path.join(a, "score.json")) == first, mg.stderr[-300:])
     dev = os.path.join(work, "dev")
     d = run([hil, "score", "--controller", "pid", "--split", "dev", "--seeds", "2", "--out", dev, "--progress", "none"])
     c = run([hil, "score", "compare", os.path.join(a, "score.json"), os.path.join(dev, "score.json")])

@@ -341,6 +341,7 @@ BatchSpec score_batch(const fs::path& suite_path, const std::string& split_name,
   // The reference first; a row of the same label and inputs is the reference itself (dropped).
   s.rows.push_back({suite.reference.label, suite.reference.controller, suite.reference.ecu_config});
   for (auto& r : rows) {
+    r.ecu_config = fs::absolute(r.ecu_config).lexically_normal();  // batch.toml is read from elsewhere
     if (r.label == suite.reference.label) {
       if (r.controller == suite.reference.controller &&
           fs::absolute(r.ecu_config).lexically_normal() == suite.reference.ecu_config) {

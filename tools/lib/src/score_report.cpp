@@ -44,10 +44,13 @@ double mean_of(const std::vector<double>& v, const std::vector<std::size_t>* pic
   return n > 0 ? s / static_cast<double>(n) : kNaN;
 }
 
-// One KPI's score of a controller against the reference (floors: suite.toml).
-double kpi_score(int k, double ctrl, double ref, double floor) {
+// One KPI's score of a controller against the reference (floors and clip: suite.toml).
+double kpi_score(const Suite& suite, int k, double ctrl, double ref) {
   if (!std::isfinite(ctrl) || !std::isfinite(ref)) return kNaN;
-  return kpi_info(k).higher_better ? 100.0 * (ctrl + floor) / (ref + floor) : 100.0 * (ref + floor) / (ctrl + floor);
+  const double floor = suite.floors[static_cast<std::size_t>(k)];
+  const double s =
+      kpi_info(k).higher_better ? 100.0 * (ctrl + floor) / (ref + floor) : 100.0 * (ref + floor) / (ctrl + floor);
+  return std::clamp(s, suite.kpi_score_min, suite.kpi_score_max);
 }
 
 // x[row][family][kpi][seed]: the family's KPI of a seed (the mean over its runs).
@@ -72,7 +75,7 @@ Scores scores_of(const Suite& suite, const Table& x, const std::vector<std::size
         const auto ku = static_cast<std::size_t>(k);
         const double w = suite.families[f].weights[ku];
         if (!(w > 0)) continue;
-        const double v = kpi_score(k, mean_of(x[r][f][ku], &pick), ref[ku], suite.floors[ku]);
+        const double v = kpi_score(suite, k, mean_of(x[r][f][ku], &pick), ref[ku]);
         if (!std::isfinite(v)) continue;
         sum += w * v;
         wsum += w;
@@ -106,7 +109,7 @@ double seed_score(const Suite& suite, const Table& x, std::size_t r, std::size_t
       const auto ku = static_cast<std::size_t>(k);
       const double w = suite.families[f].weights[ku];
       if (!(w > 0)) continue;
-      const double v = kpi_score(k, x[r][f][ku][seed], mean_of(x[0][f][ku], &all), suite.floors[ku]);
+      const double v = kpi_score(suite, k, x[r][f][ku][seed], mean_of(x[0][f][ku], &all));
       if (!std::isfinite(v)) continue;
       fs_ += w * v;
       fw += w;

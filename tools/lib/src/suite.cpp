@@ -126,6 +126,8 @@ Suite load_suite(const fs::path& given, bool verify_manifest) {
       auto t = sc.section("floors");
       read_kpi_table(t, s.floors, 1e9, "floor of ");
     }
+    s.kpi_score_min = sc.number("kpi_score_min", "1", 0, 100, "lowest score one KPI can give (100: as the reference)");
+    s.kpi_score_max = sc.number("kpi_score_max", "1", 100, 1e6, "highest score one KPI can give");
     sc.finish();
     for (int k = 0; k < kKpiCount; ++k) {
       if (s.weights[static_cast<std::size_t>(k)] > 0 && !(s.floors[static_cast<std::size_t>(k)] > 0)) {
