@@ -200,6 +200,23 @@ std::vector<hil_lcm::plant_state_t> read_series(const fs::path& path) {
   return out;
 }
 
+// A batch file's [controllers.LABEL] tables (controller, ecu_config: relative to the file).
+std::vector<BatchSpec::Row> read_rows(TomlReader& root, const fs::path& path) {
+  std::vector<BatchSpec::Row> rows;
+  auto t = root.section("controllers");
+  for (const auto& label : t.keys()) {
+    check_id_part(t, label, "controller row");
+    auto r = t.section(label);
+    BatchSpec::Row row{label, row_controller(r, path), {}};
+    row.ecu_config = r.has("ecu_config") ? relative_to(path, r.any_string("ecu_config", "tuning file"))
+                                         : runtime::default_config_dir() / "ecu.toml";
+    r.finish();
+    rows.push_back(std::move(row));
+  }
+  t.finish();
+  return rows;
+}
+
 void write_metrics_section(std::string& out, const MetricsSettings& m) {
   out += "\n[metrics]\n";
   out += "settle_band = " + toml_number(m.band) + "\n";
@@ -222,18 +239,7 @@ BatchSpec load_batch(const fs::path& path) {
     for (const char* k : {"seed_first", "plant_config", "profile", "duration_s"}) {
       if (root.has(k)) root.skip(k);  // the suite's (batch_text writes them for the record)
     }
-    std::vector<BatchSpec::Row> rows;
-    auto t = root.section("controllers");
-    for (const auto& label : t.keys()) {
-      check_id_part(t, label, "controller row");
-      auto r = t.section(label);
-      BatchSpec::Row row{label, row_controller(r, path), {}};
-      row.ecu_config = r.has("ecu_config") ? relative_to(path, r.any_string("ecu_config", "tuning file"))
-                                           : runtime::default_config_dir() / "ecu.toml";
-      r.finish();
-      rows.push_back(std::move(row));
-    }
-    t.finish();
+    auto rows = read_rows(root, path);
     if (root.has("metrics")) root.skip("metrics");
     root.finish();
     return score_batch(suite, split, seeds, std::move(rows));
@@ -276,20 +282,8 @@ BatchSpec load_batch(const fs::path& path) {
     t.finish();
     if (s.scenarios.empty()) throw ConfigError(root.where("scenarios") + ": no scenario");
   }
-  {
-    auto t = root.section("controllers");
-    for (const auto& label : t.keys()) {
-      check_id_part(t, label, "controller row");
-      auto r = t.section(label);
-      BatchSpec::Row row{label, row_controller(r, path), {}};
-      row.ecu_config = r.has("ecu_config") ? relative_to(path, r.any_string("ecu_config", "tuning file"))
-                                           : runtime::default_config_dir() / "ecu.toml";
-      r.finish();
-      s.rows.push_back(std::move(row));
-    }
-    t.finish();
-    if (s.rows.empty()) throw ConfigError(root.where("controllers") + ": no controller row");
-  }
+  s.rows = read_rows(root, path);
+  if (s.rows.empty()) throw ConfigError(root.where("controllers") + ": no controller row");
   if (root.has("grid")) {
     auto t = root.section("grid");
     for (const auto& key : t.keys()) s.grid.push_back({key, t.numbers(key, "its unit", "values of " + key)});

@@ -29,7 +29,7 @@ bool id_safe(const std::string& s) {
 }
 
 fs::path in_suite(const TomlReader& t, const fs::path& dir, const std::string& key, const std::string& value) {
-  const fs::path p = (dir / value).lexically_normal();
+  fs::path p = (dir / value).lexically_normal();
   const auto rel = p.lexically_relative(dir);
   if (rel.empty() || *rel.begin() == "..") {
     throw ConfigError(t.where(key) + " = " + value + ": a suite reads only files inside its own folder (" +
