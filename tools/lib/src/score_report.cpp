@@ -67,8 +67,9 @@ Scores scores_of(const Suite& suite, const Table& x, const std::vector<std::size
   Scores s{std::vector<std::vector<double>>(rows, std::vector<double>(fams, kNaN)), std::vector<double>(rows, kNaN)};
   for (std::size_t f = 0; f < fams; ++f) {
     std::vector<double> ref(kKpiCount);
-    for (int k = 0; k < kKpiCount; ++k)
+    for (int k = 0; k < kKpiCount; ++k) {
       ref[static_cast<std::size_t>(k)] = mean_of(x[0][f][static_cast<std::size_t>(k)], &pick);
+    }
     for (std::size_t r = 0; r < rows; ++r) {
       double sum = 0.0, wsum = 0.0;
       for (int k = 0; k < kKpiCount; ++k) {
@@ -122,7 +123,7 @@ double seed_score(const Suite& suite, const Table& x, std::size_t r, std::size_t
   return wsum > 0 ? sum / wsum : kNaN;
 }
 
-std::pair<double, double> interval(std::vector<double> v) {
+std::pair<double, double> interval(const std::vector<double>& v) {
   std::vector<double> finite;
   for (const double x : v) {
     if (std::isfinite(x)) finite.push_back(x);
@@ -160,6 +161,7 @@ std::string svg_plot(const std::vector<std::vector<std::vector<hil_lcm::plant_st
     Line l;
     for (std::size_t i = 0; i < n; ++i) {
       std::vector<double> v;
+      v.reserve(row.size());
       for (const auto& s : row) v.push_back(s[i].slip);
       l.mean.push_back(mean_of(v));
       l.p10.push_back(percentile(v, 10));
@@ -188,19 +190,23 @@ std::string svg_plot(const std::vector<std::vector<std::vector<hil_lcm::plant_st
   for (std::size_t r = 0; r < lines.size(); ++r) {
     const char* c = colours[r % 8];
     std::string band = "<polygon fill=\"" + std::string(c) + "\" fill-opacity=\"0.15\" stroke=\"none\" points=\"";
-    for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t i = 0; i < n; ++i) {
       band += fmt("%.1f", X(series[0][0][i].t_s)) + "," + fmt("%.1f", Y(lines[r].p90[i])) + " ";
-    for (std::size_t i = n; i-- > 0;)
+    }
+    for (std::size_t i = n; i-- > 0;) {
       band += fmt("%.1f", X(series[0][0][i].t_s)) + "," + fmt("%.1f", Y(lines[r].p10[i])) + " ";
+    }
     out += band + "\"/>\n";
     std::string pl = "<polyline fill=\"none\" stroke=\"" + std::string(c) + "\" stroke-width=\"1.2\" points=\"";
-    for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t i = 0; i < n; ++i) {
       pl += fmt("%.1f", X(series[0][0][i].t_s)) + "," + fmt("%.1f", Y(lines[r].mean[i])) + " ";
+    }
     out += pl + "\"><title>" + labels[r] + "</title></polyline>\n";
   }
   std::string tg = "<polyline fill=\"none\" stroke=\"#000\" stroke-dasharray=\"4 3\" points=\"";
-  for (std::size_t i = 0; i < n; ++i)
+  for (std::size_t i = 0; i < n; ++i) {
     tg += fmt("%.1f", X(series[0][0][i].t_s)) + "," + fmt("%.1f", Y(series[0][0][i].target_slip)) + " ";
+  }
   out += tg + "\"><title>target</title></polyline>\n</svg>\n";
   return out;
 }
@@ -208,16 +214,17 @@ std::string svg_plot(const std::vector<std::vector<std::vector<hil_lcm::plant_st
 std::string html_escape(const std::string& s) {
   std::string o;
   for (const char c : s) {
-    if (c == '<')
+    if (c == '<') {
       o += "&lt;";
-    else if (c == '>')
+    } else if (c == '>') {
       o += "&gt;";
-    else if (c == '&')
+    } else if (c == '&') {
       o += "&amp;";
-    else if (c == '"')
+    } else if (c == '"') {
       o += "&quot;";
-    else
+    } else {
       o += c;
+    }
   }
   return o;
 }
@@ -351,8 +358,10 @@ void merge_score(const BatchContext& ctx, const fs::path& dir, MergedBatch& out)
   for (std::size_t a = 0; a < rows; ++a) {
     for (std::size_t b = a + 1; b < rows; ++b) {
       std::vector<double> d;
-      for (int i = 0; i < kResamples; ++i)
+      d.reserve(kResamples);
+      for (int i = 0; i < kResamples; ++i) {
         d.push_back(boot_overall[a][static_cast<std::size_t>(i)] - boot_overall[b][static_cast<std::size_t>(i)]);
+      }
       const auto [lo, hi] = interval(d);
       std::vector<double> diffs;
       std::size_t better = 0, n = 0;
