@@ -68,7 +68,7 @@ TEST(Kpis, ValveWearCountsItsTravelReversalsAndRails) {
 }
 
 TEST(Kpis, ItaeWeighsTheErrorByTheTimeSinceTheLastEdge) {
-  auto s = series(1001, 0.01);  // 10 s
+  auto s = series(1001, 0.01);      // 10 s
   for (auto& r : s) r.slip = 0.25;  // |e| = 0.05 throughout
   Metrics m{};
   m.mad = 0.05;

@@ -29,7 +29,7 @@ struct Suite {
     std::filesystem::path ecu_config;
   } reference;
   MetricsSettings metrics;
-  KpiValues weights{}, floors{};  // the defaults of every family
+  KpiValues weights{}, floors{};                       // the defaults of every family
   double kpi_score_min = 50.0, kpi_score_max = 200.0;  // a KPI's score is clipped to these
   struct Run {
     std::string key;  // family-scenario[-profile]: part of the run ids
