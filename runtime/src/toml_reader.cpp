@@ -105,6 +105,7 @@ void merge_over(toml::table& base, const toml::table& top) {
 
 toml::table parse_layered_one(const std::filesystem::path& path) {
   if (!std::filesystem::exists(path)) throw ConfigError(path.string() + ": no such file");
+  if (!std::filesystem::is_regular_file(path)) throw ConfigError(path.string() + ": not a file (a base names a file)");
   try {
     return toml::parse_file(path.string());
   } catch (const toml::parse_error& e) {

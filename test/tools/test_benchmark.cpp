@@ -177,6 +177,21 @@ TEST(ConeIndex, AWetPatchRaisesTheSlipUntilTheHitchAnswers) {
   EXPECT_NEAR(w.plant.soil_edges.front(), 5.0, 1e-9);
 }
 
+TEST(Profile, ABaseThatIsMissingOrNotAFileIsAnErrorNamingIt) {
+  const auto dir = fs::temp_directory_path() / "hil_test_profile_base";
+  fs::create_directories(dir);
+  for (const std::string base : {"missing.toml", "/dev/zero"}) {
+    const auto p = dir / "derived.toml";
+    std::ofstream(p) << "base = \"" << base << "\"\n";
+    try {
+      (void)plant::load_profile(p);
+      FAIL() << base;
+    } catch (const runtime::ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(fs::path(base).filename().string()), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(Scenario, AConeIndexOtherThanOneAtTheStartIsAnError) {
   const auto dir = fs::temp_directory_path() / "hil_test_cone";
   fs::create_directories(dir);

@@ -93,7 +93,9 @@ void add_score_command(CLI::App& app) {
   compare->add_option("a", o->a, "score.json A")->required();
   compare->add_option("b", o->b, "score.json B")->required();
   compare->callback([o] {
-    const auto text = tools::compare_scores(read_score(o->a), o->a, read_score(o->b), o->b);
+    const auto a = read_score(o->a);  // A's errors first
+    const auto b = read_score(o->b);
+    const auto text = tools::compare_scores(a, o->a, b, o->b);
     std::printf("%s", text.c_str());
     throw CommandResult{0};
   });
