@@ -269,7 +269,7 @@ BatchSpec load_batch(const fs::path& path) {
     root.finish();
     const auto paper = load_paper_config(s.paper_config);
     s.metrics = paper.metrics;
-    for (const auto& x : paper.experiments) s.scenarios.push_back({x.key, x.scenario});
+    for (const auto& x : paper.experiments) s.scenarios.push_back({x.key, x.scenario, {}, 0});
     for (const auto& r : paper.controllers) s.rows.push_back({r.label, r.controller, r.ecu_config});
     return s;
   }
@@ -277,7 +277,7 @@ BatchSpec load_batch(const fs::path& path) {
     auto t = root.section("scenarios");
     for (const auto& key : t.keys()) {
       check_id_part(t, key, "scenario");
-      s.scenarios.push_back({key, relative_to(path, t.any_string(key, "scenario file"))});
+      s.scenarios.push_back({key, relative_to(path, t.any_string(key, "scenario file")), {}, 0});
     }
     t.finish();
     if (s.scenarios.empty()) throw ConfigError(root.where("scenarios") + ": no scenario");
@@ -311,7 +311,7 @@ BatchSpec paper_batch(const fs::path& paper_config, const fs::path& plant_config
   s.duration_s = duration_s;
   const auto paper = load_paper_config(s.paper_config);
   s.metrics = paper.metrics;
-  for (const auto& x : paper.experiments) s.scenarios.push_back({x.key, x.scenario});
+  for (const auto& x : paper.experiments) s.scenarios.push_back({x.key, x.scenario, {}, 0});
   for (const auto& r : paper.controllers) s.rows.push_back({r.label, r.controller, r.ecu_config});
   return s;
 }

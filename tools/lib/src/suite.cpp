@@ -65,10 +65,10 @@ std::string file_fingerprint(const fs::path& p) {
   return out;
 }
 
-const Suite::Split& Suite::split(const std::string& name) const {
-  if (name == "dev") return dev;
-  if (name == "test") return test;
-  throw ConfigError("split " + name + ": expected dev or test");
+const Suite::Split& Suite::split(const std::string& which) const {
+  if (which == "dev") return dev;
+  if (which == "test") return test;
+  throw ConfigError("split " + which + ": expected dev or test");
 }
 
 Suite load_suite(const fs::path& given, bool verify_manifest) {

@@ -46,8 +46,8 @@ struct BatchSpec {
   struct Scenario {
     std::string key;  // part of the run ids
     std::filesystem::path file;
-    std::filesystem::path profile;  // Score: this scenario's profile file (else the batch's profile)
-    std::size_t family = 0;         // Score: its family in the suite
+    std::filesystem::path profile{};  // Score: this scenario's profile file (else the batch's profile)
+    std::size_t family = 0;           // Score: its family in the suite
   };
   struct Row {
     std::string label;  // part of the run ids

@@ -43,7 +43,7 @@ struct Suite {
   };
   std::vector<Family> families;
   std::vector<std::filesystem::path> files;  // every file it reads (the manifest's)
-  [[nodiscard]] const Split& split(const std::string& name) const;
+  [[nodiscard]] const Split& split(const std::string& which) const;
 };
 
 // `path`: a suite folder or its suite.toml. Checks every file against the MANIFEST (ConfigError
