@@ -273,6 +273,7 @@ void EcuNode::run_period(std::int64_t now_ns, std::uint8_t echo) noexcept {
     if (controller_needs_reset_ || previous != db::EcuState::kRun) {
       ctrl->reset();
       controller_needs_reset_ = false;
+      over_budget_streak_ = 0;
     }
     hil_controller_inputs& in = step_in_;
     in.time_s = static_cast<double>(now_ns) * 1e-9;
@@ -304,7 +305,12 @@ void EcuNode::run_period(std::int64_t now_ns, std::uint8_t echo) noexcept {
     } else if (rc != 0) {
       cause = ControllerFaultCause::kStepFailed;
     } else if (cost > settings_.step_budget_ns) {
-      cause = ControllerFaultCause::kOverBudget;
+      // Over budget in kOverBudgetSteps periods in a row: one step inflated by the host (a
+      // preemption of a virtual CPU counts as the thread's CPU time) is not a slow controller, and
+      // a run must not depend on the machine's load.
+      if (++over_budget_streak_ >= kOverBudgetSteps) cause = ControllerFaultCause::kOverBudget;
+    } else {
+      over_budget_streak_ = 0;
     }
     if (cause != ControllerFaultCause::kNone) {
       // The guard: this period's command is already neutral, the safe state from now on.

@@ -173,7 +173,8 @@ TEST(Plugins, TheEcuGuardPutsAMisbehavingControllerIntoTheSafeState) {
       if (t < 1.99 && e.state == static_cast<std::int8_t>(db::EcuState::kRun) && e.controller_fault == 0) {
         ran_before = true;
       }
-      if (t > 2.005) {
+      // The slow step trips the guard at its third period in a row over budget (2.02 s).
+      if (t > (c.cause == ecu::ControllerFaultCause::kOverBudget ? 2.025 : 2.005)) {
         safe_after = safe_after && e.state == static_cast<std::int8_t>(db::EcuState::kSafe) &&
                      e.controller_fault == static_cast<std::int8_t>(c.cause) && e.controller_faults == 1;
         neutral_after = neutral_after && std::abs(e.valve_V - 2.8f) < 1e-6f;

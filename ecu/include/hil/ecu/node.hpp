@@ -127,6 +127,8 @@ class EcuNode {
   hil_controller_inputs step_in_{};
   hil_controller_outputs outputs_{};
   ControllerStepTiming step_timing_{};
+  static constexpr int kOverBudgetSteps = 3;  // consecutive steps over budget -> ControllerFault
+  int over_budget_streak_ = 0;
   ControllerFaultCause fault_cause_ = ControllerFaultCause::kNone;
   std::uint8_t slip_counter_ = 0;  // alive counter of the newest WheelSlip (echoed in real time)
   bridge::db::EcuState state_ = bridge::db::EcuState::kInit;
