@@ -68,8 +68,7 @@ void add_score_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_flag("--json", o->json, "print score.json instead of the table");
   add_batch_exec_options(cmd, o->exec);
-  cmd->callback([o, cmd] {
-    if (cmd->get_subcommands().size() > 0) return;  // compare / manifest
+  cmd->callback([o] {
     if (!o->labels.empty() && o->labels.size() != o->controllers.size()) {
       throw runtime::ConfigError("--label: " + std::to_string(o->labels.size()) + " labels for " +
                                  std::to_string(o->controllers.size()) +

@@ -97,12 +97,9 @@ Scores scores_of(const Suite& suite, const Table& x, const std::vector<std::size
 }
 
 // One seed's overall score of row r: its own KPIs against the reference's means over all seeds.
-double seed_score(const Suite& suite, const Table& x, std::size_t r, std::size_t seed) {
-  const std::vector<std::size_t> all = [&] {
-    std::vector<std::size_t> v(x[0][0][0].size());
-    for (std::size_t i = 0; i < v.size(); ++i) v[i] = i;
-    return v;
-  }();
+// ref_means[f][k]: the reference's KPI means over all seeds (computed once by the caller).
+double seed_score(const Suite& suite, const Table& x, const std::vector<std::vector<double>>& ref_means, std::size_t r,
+                  std::size_t seed) {
   double sum = 0.0, wsum = 0.0;
   for (std::size_t f = 0; f < suite.families.size(); ++f) {
     double fs_ = 0.0, fw = 0.0;
@@ -110,7 +107,7 @@ double seed_score(const Suite& suite, const Table& x, std::size_t r, std::size_t
       const auto ku = static_cast<std::size_t>(k);
       const double w = suite.families[f].weights[ku];
       if (!(w > 0)) continue;
-      const double v = kpi_score(suite, k, x[r][f][ku][seed], mean_of(x[0][f][ku], &all));
+      const double v = kpi_score(suite, k, x[r][f][ku][seed], ref_means[f][ku]);
       if (!std::isfinite(v)) continue;
       fs_ += w * v;
       fw += w;
@@ -349,6 +346,10 @@ void merge_score(const BatchContext& ctx, const fs::path& dir, MergedBatch& out)
     fam_json.push_back(fj);
   }
   j["families"] = fam_json;
+  std::vector<std::vector<double>> ref_means(fams, std::vector<double>(kKpiCount));
+  for (std::size_t f = 0; f < fams; ++f) {
+    for (std::size_t k = 0; k < kKpiCount; ++k) ref_means[f][k] = mean_of(x[0][f][k], &all);
+  }
   Json pairs = Json::array();
   struct PairRow {
     std::string a, b;
@@ -366,7 +367,7 @@ void merge_score(const BatchContext& ctx, const fs::path& dir, MergedBatch& out)
       std::vector<double> diffs;
       std::size_t better = 0, n = 0;
       for (std::size_t i = 0; i < seeds; ++i) {
-        const double sa = seed_score(suite, x, a, i), sb = seed_score(suite, x, b, i);
+        const double sa = seed_score(suite, x, ref_means, a, i), sb = seed_score(suite, x, ref_means, b, i);
         if (!std::isfinite(sa) || !std::isfinite(sb)) continue;
         ++n;
         if (sa > sb) ++better;
