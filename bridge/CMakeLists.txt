@@ -53,7 +53,7 @@ add_custom_command(
   VERBATIM)
 add_custom_target(hil_lcm_types DEPENDS ${hil_lcm_headers})
 
-add_library(hil_telemetry STATIC src/telemetry.cpp src/records.cpp ${hil_lcm_headers})
+add_library(hil_telemetry STATIC src/telemetry.cpp src/records.cpp src/run_record.cpp ${hil_lcm_headers})
 add_dependencies(hil_telemetry hil_lcm_types)
 target_include_directories(hil_telemetry PUBLIC include)
 target_include_directories(hil_telemetry SYSTEM PUBLIC "${HIL_LCM_GEN_DIR}")

@@ -11,6 +11,7 @@
 #include <CLI/CLI.hpp>
 
 #include "hil/bridge/open_bus.hpp"
+#include "hil/bridge/run_record.hpp"
 #include "hil/ecu/design.hpp"
 #include "hil/ecu/task.hpp"
 #include "hil/runtime/daemon.hpp"
@@ -22,7 +23,7 @@ namespace {
 
 struct Options : hil::runtime::DaemonOptions {
   std::string ecu, controller = "smc", ready_file;
-  double target = 0.2, max_run_s = 0.0, kill_at_s = -1.0;
+  double target = 0.2, max_run_s = 0.0, kill_at_s = -1.0, record_s = 3600.0;
   bool disabled = false;
 };
 
@@ -39,7 +40,10 @@ int run(const Options& o) {
   const auto bus_ptr = bridge::open_can_bus(o.can);
   bridge::CanBus& bus = *bus_ptr;
   ecu::EcuNode node(bus, controllers.raw, controllers.params, settings, 0);
-  bridge::DaemonTelemetry telemetry(o.telemetry, o.lcm_url, "ecud");
+  // The record: room for --record-seconds of periods (a record, a timing sample, events each).
+  const auto record_periods = static_cast<std::size_t>(std::ceil(o.record_s / ecu_cfg.period_s)) + 16;
+  bridge::DaemonTelemetry telemetry(o.telemetry, o.lcm_url, "ecud", o.record,
+                                    record_periods * bridge::record_bytes_per_period());
   ecu::EcuTask task(node, bus, settings.period_ns, telemetry.publisher());
   runtime::apply_realtime_setup(o.realtime(), "ecud", stderr);
   runtime::install_stop_handlers();
@@ -61,9 +65,10 @@ int run(const Options& o) {
     }
   } else {
     runtime::DeadlinePacer pacer(clock, settings.period_ns, overrun, clock.now_ns());
+    if (telemetry.record() != nullptr) telemetry.record()->set_origin(pacer.start_ns());
     r = task.run_deadline(pacer, max_run_ns);
   }
-  telemetry.finish();
+  const bool recorded = telemetry.finish();
 
   const auto& c = node.counters();
   if (!o.lockstep) r.timing.print(stderr, "ecud", ecu_cfg.period_s * 1e3);
@@ -106,7 +111,8 @@ int run(const Options& o) {
                                " us (LockstepSync), this ECU " + std::to_string(task.period_ns() / 1000) + " us (" +
                                o.ecu + " [control] period_s)");
   }
-  return r.stopped_by_policy ? runtime::kExitOverrunPolicy : runtime::kExitOk;
+  if (r.stopped_by_policy) return runtime::kExitOverrunPolicy;
+  return recorded ? runtime::kExitOk : runtime::kExitError;
 }
 
 }  // namespace
@@ -129,6 +135,11 @@ int main(int argc, char** argv) {
     app.add_flag("--disabled", o.disabled,
                  "start with slip control disabled (valve neutral) until a HostCommand enables it");
     app.add_option("--max-run", o.max_run_s, "stop after this many seconds of wall time (0: until SIGTERM)");
+    app.add_option("--record-seconds", o.record_s,
+                   "room in the --record file for this much run time [s] (items beyond it are counted, the record "
+                   "then reports itself incomplete)")
+        ->capture_default_str()
+        ->check(CLI::Range(1.0, 1e6));
     app.add_option("--ready-file", o.ready_file, "write this file once the bus is open (for orchestration)");
     app.add_option("--kill-at", o.kill_at_s,
                    "lockstep: die by SIGKILL at this bench time [s], before answering its period (a process fault "

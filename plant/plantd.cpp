@@ -10,6 +10,7 @@
 #include "hil/bridge/controllers.hpp"
 #include "hil/bridge/open_bus.hpp"
 #include "hil/bridge/records.hpp"
+#include "hil/bridge/run_record.hpp"
 #include "hil/ecu/config.hpp"
 #include "hil/plant/executive.hpp"
 #include "hil/plant/profile.hpp"
@@ -57,7 +58,13 @@ int run(const Options& o) {
 
   const auto bus_ptr = bridge::open_can_bus(o.can);
   bridge::CanBus& bus = *bus_ptr;
-  bridge::DaemonTelemetry telemetry(o.telemetry, o.lcm_url, "plantd");
+  // The record: each period's record and timing sample, the scenario's edges, start and end.
+  const std::size_t edges = plant::signal_edges(assembly.soil(), scenario.duration_s).size() +
+                            plant::signal_edges(assembly.cone_index(), scenario.duration_s).size() +
+                            plant::signal_edges(assembly.target_slip(), scenario.duration_s).size();
+  const std::size_t record_bytes =
+      (static_cast<std::size_t>(es.periods) + 2) * bridge::record_bytes_per_period() + (edges + 16) * 256;
+  bridge::DaemonTelemetry telemetry(o.telemetry, o.lcm_url, "plantd", o.record, record_bytes);
   plant::PlantExecutive exec(assembly, bus, plant::PlantNodeSettings{}, es, telemetry.publisher());
   runtime::apply_realtime_setup(o.realtime(), "plantd", stderr);
   runtime::install_stop_handlers();
@@ -74,11 +81,13 @@ int run(const Options& o) {
     pacer.emplace(clock, std::llround(cfg.integrator.tick_s * 1e9), overrun, clock.now_ns());
     pacing = plant::Deadline{&*pacer};
   }
+  if (pacer && telemetry.record() != nullptr) telemetry.record()->set_origin(pacer->start_ns());
   const plant::PlantRun r = exec.run(pacing);
-  telemetry.finish();
+  const bool recorded = telemetry.finish();
 
   const auto& c = exec.node().counters();
   if (r.timing) r.timing->print(stderr, "plantd", tick_ms);
+  if (!recorded) std::fprintf(stderr, "plantd: error: its run record is incomplete (see above)\n");
   std::fprintf(stderr,
                "plantd: %.3f s simulated; commands applied %llu, rejected %llu; valve forced neutral for %llu ticks; "
                "sensor frames sent %llu, dropped %llu; integrator failures %lld; lockstep periods without answer %lld; "
@@ -126,7 +135,7 @@ int run(const Options& o) {
                  static_cast<unsigned long long>(r.timing->overruns));
     return runtime::kExitOverrunPolicy;
   }
-  return runtime::kExitOk;
+  return recorded ? runtime::kExitOk : runtime::kExitError;
 }
 
 }  // namespace

@@ -7,6 +7,8 @@
 #include <lcm/lcm-cpp.hpp>
 #include <sys/time.h>
 
+#include "hil/bridge/run_record.hpp"
+
 namespace hil::bridge {
 namespace {
 
@@ -138,6 +140,7 @@ TelemetryPublisher::TelemetryPublisher(TelemetrySink& sink, std::size_t capacity
 TelemetryPublisher::~TelemetryPublisher() { stop(); }
 
 bool TelemetryPublisher::offer(const TelemetryItem& item) noexcept {
+  if (record_ != nullptr) (void)record_->append(item);
   offered_.fetch_add(1, std::memory_order_relaxed);
   while (!ring_.try_push(item)) {
     if (when_full_ == WhenFull::kDrop) {
@@ -183,28 +186,57 @@ TelemetryCounters TelemetryPublisher::counters() const noexcept {
   return {offered_.load(), dropped_.load(), written_.load(), errors_.load()};
 }
 
-DaemonTelemetry::DaemonTelemetry(bool enabled, const std::string& url, const char* who) : who_(who), url_(url) {
-  if (!enabled) return;
-  try {
-    sink_ = std::make_unique<LcmPublishSink>(url);
-    publisher_ = std::make_unique<TelemetryPublisher>(*sink_, 8192);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: warning: telemetry off: %s\n", who, e.what());
+namespace {
+// No live stream (LCM off or unavailable): the publisher still feeds the record.
+class DiscardSink final : public TelemetrySink {
+ public:
+  void write(const TelemetryItem& /*item*/) override {}
+  [[nodiscard]] std::string where() const override { return "nowhere (no live stream)"; }
+};
+}  // namespace
+
+DaemonTelemetry::DaemonTelemetry(bool enabled, const std::string& url, const char* who, const std::string& record_path,
+                                 std::size_t record_bytes)
+    : who_(who), url_(url) {
+  if (!record_path.empty()) record_ = std::make_unique<RunRecorder>(record_path, record_bytes, who);
+  if (enabled) {
+    try {
+      sink_ = std::make_unique<LcmPublishSink>(url);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s: warning: no live telemetry: %s\n", who, e.what());
+    }
   }
+  if (!sink_ && !record_) return;
+  if (!sink_) sink_ = std::make_unique<DiscardSink>();
+  publisher_ = std::make_unique<TelemetryPublisher>(*sink_, 8192);
+  publisher_->record_to(record_.get());
 }
 
 DaemonTelemetry::~DaemonTelemetry() {
   if (publisher_) publisher_->stop();
 }
 
-void DaemonTelemetry::finish() {
-  if (!publisher_) return;
+bool DaemonTelemetry::finish() {
+  if (!publisher_) return true;
   publisher_->stop();
   const auto c = publisher_->counters();
-  std::fprintf(stderr, "%s: telemetry on %s: %llu samples offered, %llu dropped by the hand-off, %llu published%s\n",
-               who_.c_str(), url_.c_str(), static_cast<unsigned long long>(c.offered),
-               static_cast<unsigned long long>(c.dropped), static_cast<unsigned long long>(c.written),
-               c.write_errors != 0 ? ", publish errors" : "");
+  if (dynamic_cast<DiscardSink*>(sink_.get()) == nullptr) {
+    std::fprintf(stderr, "%s: telemetry on %s: %llu samples offered, %llu dropped by the hand-off, %llu published%s\n",
+                 who_.c_str(), url_.c_str(), static_cast<unsigned long long>(c.offered),
+                 static_cast<unsigned long long>(c.dropped), static_cast<unsigned long long>(c.written),
+                 c.write_errors != 0 ? ", publish errors" : "");
+  }
+  if (!record_) return true;
+  const std::uint64_t kept = record_->entries(), lost = record_->overflowed();
+  record_->close();
+  std::fprintf(stderr, "%s: run record %s: %llu items\n", who_.c_str(), record_->path().c_str(),
+               static_cast<unsigned long long>(kept));
+  if (lost != 0) {
+    std::fprintf(stderr, "%s: error: the run record was full: %llu items not kept (the record is incomplete)\n",
+                 who_.c_str(), static_cast<unsigned long long>(lost));
+    return false;
+  }
+  return true;
 }
 
 }  // namespace hil::bridge

@@ -16,6 +16,9 @@ void add_daemon_options(CLI::App& app, DaemonOptions& o, const char* lockstep_he
   app.add_option("--summary-json", o.summary, "write counters and timing here at exit");
   app.add_option("--lcm-url", o.lcm_url, "LCM URL of the telemetry")->capture_default_str();
   app.add_flag("!--no-telemetry", o.telemetry, "do not publish LCM telemetry");
+  app.add_option("--record", o.record,
+                 "keep this daemon's own record of the run in this file (every item it publishes, none lost; "
+                 "hil run assembles the run's telemetry.lcm from it)");
 }
 
 int run_daemon(const char* name, const std::function<int()>& body) noexcept {

@@ -54,6 +54,11 @@ target_compile_definitions(bridge_telemetry_tests PRIVATE HIL_SOURCE_DIR="${HIL_
 target_link_libraries(bridge_telemetry_tests PRIVATE hil_telemetry GTest::gtest_main hil_warnings)
 gtest_discover_tests(bridge_telemetry_tests PROPERTIES LABELS unit)
 
+# The daemons' own records of a run (counts allocations: its own executable).
+add_executable(bridge_run_record_tests run_record_test.cpp)
+target_link_libraries(bridge_run_record_tests PRIVATE hil_telemetry hil_alloc_counter GTest::gtest_main hil_warnings)
+gtest_discover_tests(bridge_run_record_tests PROPERTIES LABELS unit)
+
 # The UDP CAN bus: codec and specification (unit); the bus on real sockets inside a private network
 # namespace (integration; test/netns_run.sh, root; skipped with the reason otherwise).
 add_executable(bridge_udp_codec_tests udp_codec_test.cpp)

@@ -3,9 +3,10 @@
 
 offline: every case passes (exit 0); a case that must fail fails (exit 1, a JUnit <failure> that
 names the assertion, its bound and the measured value). --lockstep-can PLANT_BUS ECU_BUS: the same
-cases in lockstep through the fault gateway; every assertion must get the verdict it got offline.
-The one tolerated difference is "the recording is complete" where the lockstep run's telemetry log
-lost messages in transport (lcm-logger at lockstep speed; reported, not hidden).
+cases in lockstep through the fault gateway; every assertion must get the verdict it got offline,
+with no tolerance: the run's telemetry.lcm is assembled from the daemons' own records, whatever
+the live capture lost. --repeat N: the lockstep catalogue N times in a row (a stress run:
+scripts/stress_hil.sh; CI runs it once), every repetition judged.
 --realtime-can PLANT_BUS ECU_BUS: the cases whose modes include realtime, in real time (the ECU's
 records re-based onto the plant's clock): the offline verdict where the case runs offline too,
 every assertion passing where it runs only in real time (kill_plantd)."""
@@ -32,6 +33,7 @@ def main():
     ap.add_argument("--out", required=True)
     ap.add_argument("--lockstep-can", nargs=2, metavar=("PLANT_BUS", "ECU_BUS"))
     ap.add_argument("--realtime-can", nargs=2, metavar=("PLANT_BUS", "ECU_BUS"))
+    ap.add_argument("--repeat", type=int, default=1, help="lockstep: run the catalogue this many times")
     a = ap.parse_args()
     cases = sorted(glob.glob(os.path.join(a.source, "test/hil/faults/*.toml")))
     assert len(cases) >= 20, cases
@@ -63,18 +65,17 @@ def main():
                 failures.append(f"{mode}: {key} missing")
             elif got[0] == ok:
                 same += 1
-            elif key[1] == "the recording is complete" and ("lost before the recorder" in got[1] or "no run-end event" in got[1]):
-                print(f"NOTE {mode} {key[0]}: the telemetry log lost messages in transport: {got[1].splitlines()[0]}")
-                same += 1
             else:
                 failures.append(f"{mode} verdict differs from offline: {key}: offline {ok}, {mode} {got[0]}: {got[1]}")
         print(f"{mode}: {same} of {len(expected)} assertions with the offline verdict")
 
     if a.lockstep_can:
-        ls_xml = os.path.join(a.out, "lockstep.xml")
-        run([a.hil, "test", *cases, "--mode", "lockstep", "--can", a.lockstep_can[0], "--ecu-can", a.lockstep_can[1],
-             "--out", os.path.join(a.out, "lockstep"), "--junit", ls_xml])
-        compare("lockstep", verdicts(ls_xml), off)
+        for i in range(1, a.repeat + 1):
+            tag = "lockstep" if a.repeat == 1 else f"lockstep-{i}"
+            ls_xml = os.path.join(a.out, tag + ".xml")
+            run([a.hil, "test", *cases, "--mode", "lockstep", "--can", a.lockstep_can[0], "--ecu-can", a.lockstep_can[1],
+                 "--out", os.path.join(a.out, tag), "--junit", ls_xml])
+            compare(tag, verdicts(ls_xml), off)
     if a.realtime_can:
         rt_xml = os.path.join(a.out, "realtime.xml")
         p = run([a.hil, "test", *cases, "--mode", "realtime", "--can", a.realtime_can[0], "--ecu-can", a.realtime_can[1],

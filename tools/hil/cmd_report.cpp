@@ -1,5 +1,6 @@
-// `hil report RUN_FOLDER_OR_LOG`: the metrics of a recorded run from its LCM log (lcm-logger's in
-// a `hil run` folder, the offline mode's, or any capture of the HIL_* channels), with CSV for
+// `hil report RUN_FOLDER_OR_LOG`: the metrics of a recorded run from its LCM log (a `hil run`
+// folder's telemetry.lcm, assembled from the daemons' own records; the offline mode's; or any
+// capture of the HIL_* channels, lcm-logger's included), with CSV for
 // PlotJuggler or a spreadsheet and the plots. The same metrics and table code as the offline mode.
 #include <cmath>
 #include <cstdio>
@@ -16,6 +17,7 @@
 #include "hil/runtime/process.hpp"
 #include "hil/tools/metrics.hpp"
 #include "hil/tools/report.hpp"
+#include "hil/tools/run_recording.hpp"
 #include "hil/tools/telemetry_log.hpp"
 
 namespace hil::cli {
@@ -41,6 +43,18 @@ void add_report_command(CLI::App& app) {
     }
     const auto log = tools::read_telemetry_log(log_path.string());
     std::fprintf(stderr, "hil report: %s: %s\n", log_path.c_str(), log.describe().c_str());
+    // A `hil run` folder: telemetry.lcm is assembled from the daemons' own records; the live
+    // capture beside it is judged against it.
+    if (const auto live = in / "telemetry-live.lcm";
+        std::filesystem::is_directory(in) && std::filesystem::exists(live)) {
+      try {
+        const std::string lost = tools::live_capture_losses(log_path, live);
+        std::fprintf(stderr, "hil report: the live capture (%s) %s\n", live.c_str(),
+                     lost.empty() ? "lost nothing" : ("lost messages: " + lost).c_str());
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "hil report: the live capture: %s\n", e.what());
+      }
+    }
     if (log.plant.empty()) {
       std::fprintf(stderr, "hil report: no plant samples (channel %s) in the log: nothing to evaluate\n",
                    bridge::kChannelPlant);

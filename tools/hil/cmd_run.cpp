@@ -1,12 +1,13 @@
 // `hil run`: the HIL proper. Starts ecud and plantd as separate processes on a CAN bus (a SocketCAN
-// interface, or the UDP multicast bus), records the telemetry (lcm-logger) and the bus (candump -l;
-// `hil can-log` on the UDP bus, the same format), runs the scenario, stops
+// interface, or the UDP multicast bus), each keeping its own record of the run (--record), captures
+// the live telemetry (lcm-logger) and the bus (candump -l; `hil can-log` on the UDP bus, the same
+// format), runs the scenario, assembles telemetry.lcm from the records, stops
 // everything cleanly (also on Ctrl-C), and prints the same metrics as the offline mode. Leaves a
 // run folder with the series, the logs, both daemons' summaries and copies of the inputs.
 // Every child is started from an argument vector (no shell): any folder name works.
 //
-// Exit codes: 0 ok; 1 a daemon failed; 2 configuration error; 3 no such CAN interface; 5 a recorder
-// failed to start or died during the run (the run's data may be incomplete); 130 interrupted.
+// Exit codes: 0 ok; 1 a daemon failed; 2 configuration error; 3 no such CAN interface; 5 the run's
+// own record is incomplete, or a recorder failed to start or died during the run; 130 interrupted.
 #include <unistd.h>
 
 #include <algorithm>
@@ -37,6 +38,7 @@
 #include "hil/runtime/stop.hpp"
 #include "hil/tools/metrics.hpp"
 #include "hil/tools/report.hpp"
+#include "hil/tools/run_recording.hpp"
 #include "hil/tools/telemetry_log.hpp"
 
 namespace hil::cli {
@@ -100,7 +102,34 @@ void copy_inputs(const plant::Scenario& scenario, const fs::path& plant_cfg, con
   }
 }
 
-// This program, to start `hil can-log` from.
+// recording.json: each record's counts, whether it was closed, and what the live capture lost.
+void write_recording_summary(const tools::RecordingSummary& r, const fs::path& path) {
+  runtime::Json sources = runtime::Json::array();
+  for (const auto& s : r.sources) {
+    sources.push_back(runtime::Json{{"file", fs::path(s.file).filename().string()},
+                                    {"who", s.who},
+                                    {"plant_records", s.plant},
+                                    {"ecu_records", s.ecu},
+                                    {"timing_records", s.rt},
+                                    {"events", s.events},
+                                    {"closed", s.closed},
+                                    {"killed_by_scenario", s.killed_by_scenario},
+                                    {"overflowed", s.overflowed}});
+  }
+  runtime::Json live = nullptr;
+  if (r.have_live) {
+    live = runtime::Json::object();
+    for (const auto& [channel, n] : r.recorded) {
+      const auto it = r.live.find(channel);
+      live[channel] = runtime::Json{{"recorded", n}, {"live", it == r.live.end() ? 0 : it->second}};
+    }
+  }
+  runtime::write_json_file(path, runtime::Json{{"complete", r.complete()},
+                                               {"problems", r.problems},
+                                               {"sources", sources},
+                                               {"operator_actions", r.operator_actions},
+                                               {"live_capture", live}});
+}
 
 // The scenario's process faults on the bench's clock, from a listener on the plant's bus: in
 // lockstep the simulated time of the plant's LockstepSync frames, in real time the wall clock
@@ -251,6 +280,9 @@ void add_run_command(CLI::App& app) {
 
     runtime::install_stop_handlers();
     const std::string& ecu_bus = o->ecu_can.empty() ? o->can : o->ecu_can;
+    // Each ecud instance (a restart is a new one) keeps its own record of the run; room for the
+    // run and the start-up and shut-down around it.
+    const std::string record_s = std::to_string(scenario.duration_s + 120.0);
     std::vector<std::string> ecud = {o->ecud,
                                      "--can",
                                      ecu_bus,
@@ -263,7 +295,15 @@ void add_run_command(CLI::App& app) {
                                      "--summary-json",
                                      (dir / "ecud_summary.json").string(),
                                      "--ready-file",
-                                     (dir / "ecud.ready").string()};
+                                     (dir / "ecud.ready").string(),
+                                     "--record-seconds",
+                                     record_s};
+    std::vector<tools::RecordSource> records = {{dir / "plantd.rec", false}};
+    const auto ecud_instance = [&](std::vector<std::string> argv, const fs::path& record) {
+      argv.insert(argv.end(), {"--record", record.string()});
+      records.push_back({record, false});
+      return argv;
+    };
     std::vector<std::string> plantd = {o->plantd,
                                        "--can",
                                        o->can,
@@ -286,7 +326,9 @@ void add_run_command(CLI::App& app) {
                                        "--profile",
                                        profile.path.string(),
                                        "--seed",
-                                       std::to_string(o->bench.seed)};
+                                       std::to_string(o->bench.seed),
+                                       "--record",
+                                       (dir / "plantd.rec").string()};
     if (o->lockstep) plantd.insert(plantd.end(), {"--lockstep-timeout", std::to_string(o->lockstep_timeout_s)});
     std::vector<std::string> gateway;
     if (!o->ecu_can.empty()) {
@@ -344,8 +386,9 @@ void add_run_command(CLI::App& app) {
       // publishes as fast as it runs.
       const std::string url =
           o->lcm_url + (o->lcm_url.find('?') == std::string::npos ? "?" : "&") + "recv_buf_size=16777216";
-      start("telemetry log", "lcm-logger", "liblcm-bin", {"-f", "--lcm-url=" + url, (dir / "telemetry.lcm").string()},
-            dir / "lcm-logger.log", {});
+      // The live stream, beside the daemons' own records (telemetry.lcm is assembled from those).
+      start("live telemetry capture", "lcm-logger", "liblcm-bin",
+            {"-f", "--lcm-url=" + url, (dir / "telemetry-live.lcm").string()}, dir / "lcm-logger.log", {});
       if (bridge::is_udp_bus_spec(o->can)) {
         start("CAN log", runtime::self_executable().string(), "", {"can-log", "--can", o->can, "--dir", dir.string()},
               dir / "candump.stderr", dir);
@@ -415,7 +458,7 @@ void add_run_command(CLI::App& app) {
         }
       }
     }
-    ChildProcess ecu = start_ready(ecud_first, "ecud", dir / "ecud.log");
+    ChildProcess ecu = start_ready(ecud_instance(ecud_first, dir / "ecud.rec"), "ecud", dir / "ecud.log");
     ProcessFaults process_faults(scenario.faults, o->lockstep, o->can);  // listens before the plant's first frame
     ChildProcess plant = ChildProcess::spawn(plantd, {{}, {}, dir / "plantd.log", false});
     int ecu_restarts = 0;
@@ -459,10 +502,17 @@ void add_run_command(CLI::App& app) {
             victim.signal(SIGKILL);
             (void)victim.wait();
             (action.target == bridge::ProcessTarget::kEcud ? ecu_killed : plant_killed) = true;
+            // The victim's record ends where it died: meant, not a loss.
+            if (action.target == bridge::ProcessTarget::kEcud) {
+              records.back().killed_by_scenario = true;
+            } else {
+              records.front().killed_by_scenario = true;
+            }
           } else {
             std::fprintf(stderr, "hil run: fault %s: ecud starts again at %.3f s\n", action.label.c_str(), action.at_s);
             ++ecu_restarts;
-            ecu = start_ready(ecud, "ecud", dir / ("ecud-restart-" + std::to_string(ecu_restarts) + ".log"));
+            const std::string instance = "ecud-restart-" + std::to_string(ecu_restarts);
+            ecu = start_ready(ecud_instance(ecud, dir / (instance + ".rec")), "ecud", dir / (instance + ".log"));
             ecu_killed = false;
           }
         }
@@ -503,41 +553,31 @@ void add_run_command(CLI::App& app) {
       }
     }
 
-    // Metrics from the recorded telemetry (the same code as `hil report`); plantd's own series is
-    // the fallback where multicast was not available.
-    tools::Metrics m{};
-    bool from_log = false;
-    if (fs::exists(dir / "telemetry.lcm")) {
-      try {
-        const auto log = tools::read_telemetry_log((dir / "telemetry.lcm").string());
-        std::fprintf(stderr, "hil run: telemetry.lcm: %s\n", log.describe().c_str());
-        // A plantd killed by the scenario leaves no series of its own and no run end: the log,
-        // up to the kill, is all there is.
-        if (!log.plant.empty() && (log.complete() || plant_killed)) {
-          if (plant_killed) std::fprintf(stderr, "hil run: metrics up to the scheduled kill of plantd\n");
-          m = tools::compute_metrics(log.plant, log.soil_edges, log.target_edges, tools::MetricsSettings{});
-          from_log = true;
-        } else if (!log.plant.empty()) {
-          std::fprintf(stderr,
-                       "hil run: warning: the telemetry log is incomplete (see above; raise "
-                       "net.core.rmem_max for lcm-logger): metrics from plantd's own series\n");
-        }
-      } catch (const std::exception& e) {
-        std::fprintf(stderr, "hil run: telemetry.lcm unreadable: %s\n", e.what());
-      }
+    // The run's recording: telemetry.lcm assembled from the daemons' own records (complete by
+    // construction), with what the live capture lost stated; then the metrics from it (the same
+    // code as `hil report`).
+    const auto recording =
+        tools::assemble_run_recording(records, dir / "telemetry-live.lcm", o->lockstep, dir / "telemetry.lcm");
+    write_recording_summary(recording, dir / "recording.json");
+    for (const auto& src : recording.sources) {
+      if (!src.describe.empty()) std::fprintf(stderr, "hil run: record %s\n", src.describe.c_str());
     }
-    if (!from_log) {
-      if (!fs::exists(dir / "plant.csv")) {
-        std::fprintf(stderr, "hil run: plantd wrote no series (see %s)\n", (dir / "plantd.log").c_str());
-        throw CommandResult{plant_rc != 0 ? plant_rc : 1};
-      }
-      std::fprintf(stderr, "hil run: metrics from plantd's series (plant.csv)\n");
-      const auto series = bridge::read_plant_records(dir / "plant.csv");
-      const plant::Signal soil(scenario.soil_k, scenario.duration_s);
-      const plant::Signal target(scenario.target_slip, scenario.duration_s);
-      m = tools::compute_metrics(series, plant::signal_edges(soil, scenario.duration_s),
-                                 plant::signal_edges(target, scenario.duration_s), tools::MetricsSettings{});
+    if (recording.have_live) {
+      const std::string lost = recording.live_losses();
+      std::fprintf(stderr, "hil run: the live capture (telemetry-live.lcm) %s\n",
+                   lost.empty() ? "lost nothing" : ("lost messages: " + lost).c_str());
     }
+    for (const auto& p : recording.problems) std::fprintf(stderr, "hil run: error: the run's record: %s\n", p.c_str());
+    const auto log = tools::read_telemetry_log((dir / "telemetry.lcm").string());
+    std::fprintf(stderr, "hil run: telemetry.lcm: %s\n", log.describe().c_str());
+    if (log.plant.empty()) {
+      std::fprintf(stderr, "hil run: plantd recorded no period (see %s)\n", (dir / "plantd.log").c_str());
+      throw CommandResult{plant_rc != 0 ? plant_rc : 1};
+    }
+    // A plantd killed by the scenario has no run end: the record, up to the kill, is all there is.
+    if (plant_killed) std::fprintf(stderr, "hil run: metrics up to the scheduled kill of plantd\n");
+    const tools::Metrics m =
+        tools::compute_metrics(log.plant, log.soil_edges, log.target_edges, tools::MetricsSettings{});
     const auto json = tools::metrics_json(m, controller_name, scenario.name);
     runtime::write_json_file(dir / "metrics.json", json);
     if (o->json) {
@@ -552,8 +592,12 @@ void add_run_command(CLI::App& app) {
     const bool ecu_ok = ecu_rc == 0 || ecu_rc == 128 + SIGTERM || (ecu_killed && ecu_rc == 128 + SIGKILL);
     const bool daemons_ok = plant_ok && ecu_ok && gw_rc == 0;
     if (!daemons_ok) throw CommandResult{1};
+    if (!recording.complete()) {
+      std::fprintf(stderr, "hil run: the run's own record is incomplete (see above)\n");
+      throw CommandResult{kExitRecorderFailed};
+    }
     if (recorder_failed) {
-      std::fprintf(stderr, "hil run: a recorder failed (see above): the run's recording is incomplete\n");
+      std::fprintf(stderr, "hil run: a recorder failed (see above): the live capture or the CAN log is incomplete\n");
       throw CommandResult{kExitRecorderFailed};
     }
     throw CommandResult{0};

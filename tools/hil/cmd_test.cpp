@@ -123,11 +123,8 @@ tools::CaseRecording record_hil(const tools::TestCase& c, tools::TestMode mode, 
     std::fprintf(stderr, "hil test: %s (realtime): the ECU's records moved by %+.1f ms onto the plant's time\n",
                  c.name.c_str(), shift * 1e3);
   }
-  // lcm-logger can lose messages at lockstep speed; plantd's own series is lossless: the plant's
-  // assertions use it then (the log's loss still fails "complete", and is reported).
-  if (rec.log.missing_plant_samples != 0 && fs::exists(dir / "plant.csv")) {
-    rec.log.plant = bridge::read_plant_records(dir / "plant.csv");
-  }
+  // telemetry.lcm is assembled from the daemons' own records: nothing of it depends on a receiver
+  // keeping up (hil run fails, exit 5, if a record is incomplete).
   return rec;
 }
 

@@ -9,6 +9,7 @@ add_library(hil_tools STATIC
   src/report.cpp
   src/paper_config.cpp
   src/telemetry_log.cpp
+  src/run_recording.cpp
   src/statistics.cpp
   src/test_case.cpp
   src/batch.cpp

@@ -29,6 +29,8 @@ class LogFile;
 
 namespace hil::bridge {
 
+class RunRecorder;
+
 // Channels (one per message type; rt stats per daemon).
 inline constexpr const char* kChannelPlant = "HIL_PLANT";
 inline constexpr const char* kChannelEcu = "HIL_ECU";
@@ -134,7 +136,11 @@ class TelemetryPublisher {
   TelemetryPublisher(const TelemetryPublisher&) = delete;
   TelemetryPublisher& operator=(const TelemetryPublisher&) = delete;
 
-  // Real-time side: copies `item` into the ring; false (and counted) if it was full.
+  // Every item offered is also appended to `record` (the daemon's own record of the run,
+  // run_record.hpp), which never drops; null: none. Set before the first offer.
+  void record_to(RunRecorder* record) noexcept { record_ = record; }
+  // Real-time side: appends `item` to the record, copies it into the ring; false (and counted) if
+  // the ring was full (the record still has it).
   bool offer(const TelemetryItem& item) noexcept;
   // Drains what is queued, flushes the sink and joins the thread.
   void stop();
@@ -144,6 +150,7 @@ class TelemetryPublisher {
  private:
   void run();
   TelemetrySink& sink_;
+  RunRecorder* record_ = nullptr;
   TelemetryRing ring_;
   WhenFull when_full_;
   std::atomic<bool> stopping_{false};
@@ -151,22 +158,27 @@ class TelemetryPublisher {
   std::thread thread_;
 };
 
-// A daemon's telemetry: an LCM publisher thread on the given URL (real-time hand-off: drops, never
-// waits), or nothing, with a warning, where LCM cannot start (no multicast route): the run goes on
-// unrecorded rather than not at all.
+// A daemon's telemetry: its own record of the run (`record_path`, room for `record_bytes`; none if
+// the path is empty), and an LCM publisher thread on the given URL (real-time hand-off: drops,
+// never waits), or no live stream, with a warning, where LCM cannot start (no multicast route).
 class DaemonTelemetry {
  public:
-  DaemonTelemetry(bool enabled, const std::string& url, const char* who);
+  // Throws std::runtime_error if the record cannot be created.
+  DaemonTelemetry(bool enabled, const std::string& url, const char* who, const std::string& record_path = {},
+                  std::size_t record_bytes = 0);
   ~DaemonTelemetry();
   DaemonTelemetry(const DaemonTelemetry&) = delete;
   DaemonTelemetry& operator=(const DaemonTelemetry&) = delete;
   [[nodiscard]] TelemetryPublisher* publisher() noexcept { return publisher_.get(); }
-  // Stops the publisher thread and prints what was offered, dropped and published.
-  void finish();
+  [[nodiscard]] RunRecorder* record() noexcept { return record_.get(); }
+  // Stops the publisher thread, closes the record and prints what was offered, dropped, published
+  // and recorded. False (after an error message) if the record could not keep every item.
+  [[nodiscard]] bool finish();
 
  private:
   std::string who_, url_;
-  std::unique_ptr<LcmPublishSink> sink_;
+  std::unique_ptr<RunRecorder> record_;
+  std::unique_ptr<TelemetrySink> sink_;
   std::unique_ptr<TelemetryPublisher> publisher_;
 };
 

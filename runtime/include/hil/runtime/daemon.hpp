@@ -23,6 +23,7 @@ struct DaemonOptions {
   std::string overrun = "log";
   std::string summary;
   std::string lcm_url;  // the daemon sets the default (bridge::kDefaultLcmUrl)
+  std::string record;   // the daemon's own record of the run (bridge/run_record.hpp); empty: none
   bool lockstep = false, mlock = false, telemetry = true;
   int priority = 0, cpu = -1;
   [[nodiscard]] RealtimeSetup realtime() const { return {mlock, priority, cpu}; }
