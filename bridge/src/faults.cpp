@@ -323,6 +323,11 @@ BusFaultInjector::BusFaultInjector(const std::vector<FaultSpec>& faults, std::ui
     add(f, seed * 0x9E3779B97F4A7C15ULL + i * 0xD1B54A32D192ED03ULL + 0x5FA17ULL);
   }
   queue_.reserve(kQueueCapacity);
+  held_.resize(kSides * kIds);
+}
+
+BusFaultInjector::Held& BusFaultInjector::held(Side to, std::uint32_t id) noexcept {
+  return held_[static_cast<std::size_t>(to) * kIds + id];
 }
 
 void BusFaultInjector::add(const FaultSpec& f, std::uint64_t seed) {
@@ -354,6 +359,7 @@ void BusFaultInjector::advance(std::int64_t now_ns, FaultSink& out) noexcept {
     if (it->due_ns > now_ns) break;
     const Delayed d = *it;
     queue_.erase(it);
+    --held(d.to, d.frame.id).count;
     out.emit(d.to, d.frame);
   }
   // The third sender: its frames up to now, at its rate (id, DLC, a counting payload).
@@ -376,8 +382,10 @@ void BusFaultInjector::advance(std::int64_t now_ns, FaultSink& out) noexcept {
 void BusFaultInjector::on_frame(Side to, const CanFrame& frame, std::int64_t now_ns, FaultSink& out) noexcept {
   ++counters_.frames_in;
   // The lockstep clock is the bench's, not the system under test's: no fault touches it (a
-  // blocked sync would stop the ECU's time instead of starving it of frames).
-  if (frame.id == db::LockstepSync::kId) {
+  // blocked sync would stop the ECU's time instead of starving it of frames). A frame no bus
+  // carries (not 11-bit: every CanBus refuses to deliver one) is passed on for the sink's bus to
+  // refuse (the gateway counts a send failure), not faulted.
+  if (frame.id == db::LockstepSync::kId || !is_valid(frame)) {
     out.emit(to, frame);
     return;
   }
@@ -474,14 +482,22 @@ void BusFaultInjector::on_frame(Side to, const CanFrame& frame, std::int64_t now
   }
   if (modified) ++counters_.modified;
   if (copies > 1) counters_.duplicated += static_cast<std::uint64_t>(copies - 1);
+  // One sender's frames of one id never overtake each other on a bus: while older frames of this
+  // id and direction are held (a delay that has just ended, a shorter jitter draw), this one
+  // queues behind them, due no earlier than the last of them (equal times go out in the order
+  // they came). Its copies share its due time and queue one after the other: adjacent.
+  Held& h = held(to, f.id);
+  const std::int64_t due = h.count > 0 ? std::max(now_ns + delay, h.last_due_ns) : now_ns + delay;
   for (int c = 0; c < copies; ++c) {
-    if (delay <= 0) {
+    if (delay <= 0 && h.count == 0) {
       out.emit(to, f);
     } else if (queue_.size() < kQueueCapacity) {
-      queue_.push_back({now_ns + delay, seq_++, to, f});
+      queue_.push_back({due, seq_++, to, f});
+      ++h.count;
+      h.last_due_ns = due;
       ++counters_.delayed;
     } else {
-      ++counters_.queue_full;
+      ++counters_.queue_full;  // lost; what follows still waits behind the frames held
     }
   }
 }

@@ -67,7 +67,8 @@ add_test(NAME bridge_udp_bus_in_netns
 set_tests_properties(bridge_udp_bus_in_netns PROPERTIES LABELS integration SKIP_RETURN_CODE 77 TIMEOUT 120
   FAIL_REGULAR_EXPRESSION "SKIPPED \\[")
 
-# The bus fault injector, frame by frame (faults read from [[faults]] tables).
-add_executable(bridge_fault_tests faults_test.cpp)
+# The bus fault injector, frame by frame (faults read from [[faults]] tables), and its invariants
+# over random schedules.
+add_executable(bridge_fault_tests faults_test.cpp faults_property_test.cpp)
 target_link_libraries(bridge_fault_tests PRIVATE hil_faults GTest::gtest_main hil_warnings)
 gtest_discover_tests(bridge_fault_tests PROPERTIES LABELS unit)

@@ -146,6 +146,63 @@ jitter_s = 0.004
   EXPECT_EQ(inj.next_due_ns() < kForever, r.out.size() < 100u);
 }
 
+TEST(BusFaults, FramesHeldByADelayThatEndsGoOutBeforeNewerOnes) {
+  // 30 ms late for 0.2 s, one frame every 10 ms: at the end three frames are still held. The ECU
+  // once received counters 13, 0, 14, 1, 15, 2 here; on a bus one sender's frames never overtake.
+  BusFaultInjector inj(faults(R"([[faults]]
+kind = "delay"
+frame = "SpeedSensors"
+start_s = 0.1
+duration_s = 0.2
+delay_s = 0.03
+)"),
+                       1);
+  const auto speed = of_id(run(inj, 50), db::SpeedSensors::kId);
+  ASSERT_EQ(speed.size(), 50u);
+  for (std::size_t k = 0; k < speed.size(); ++k) {
+    EXPECT_EQ(e2e::alive_counter(speed[k].frame), k & 0x0F) << k;
+    if (k > 0) {
+      EXPECT_GE(speed[k].at_ns, speed[k - 1].at_ns) << k;
+    }
+  }
+  // The first frame after the end waits for the last held one (sent at 0.29 s, out at 0.32 s);
+  // from 0.33 s frames go straight through again.
+  EXPECT_EQ(speed[30].at_ns, 320 * kMs);
+  EXPECT_EQ(speed[33].at_ns, 330 * kMs);
+  EXPECT_EQ(inj.next_due_ns(), kForever);
+}
+
+TEST(BusFaults, AFullDelayQueueLosesFramesCountedAndNeverReorders) {
+  // 1 s late, a frame every 0.1 ms: the queue is full after 4096 frames (0.41 s), and stays full
+  // until the first is due at 1 s. The frames after the fault's end (0.45 s) would have to wait
+  // behind the held ones: with no room they are lost too (counted), not sent ahead of them.
+  BusFaultInjector inj(faults(R"([[faults]]
+kind = "delay"
+frame = "SpeedSensors"
+start_s = 0.0
+duration_s = 0.45
+delay_s = 1.0
+)"),
+                       1);
+  Recorder r;
+  constexpr int kFrames = 5000;
+  for (int k = 0; k <= kFrames; ++k) {
+    r.now = k * kMs / 10;
+    if (k == kFrames) r.now = 3000 * kMs;  // drain
+    inj.advance(r.now, r);
+    if (k == kFrames) break;
+    CanFrame f = speed_frame(0);
+    f.data[0] = static_cast<std::uint8_t>(k & 0xFF);
+    f.data[1] = static_cast<std::uint8_t>(k >> 8);
+    inj.on_frame(Side::kToEcu, f, r.now, r);
+  }
+  ASSERT_EQ(r.out.size(), BusFaultInjector::kQueueCapacity);
+  EXPECT_EQ(inj.counters().queue_full, kFrames - BusFaultInjector::kQueueCapacity);
+  for (std::size_t i = 0; i < r.out.size(); ++i) {
+    ASSERT_EQ(r.out[i].frame.data[0] | (r.out[i].frame.data[1] << 8), static_cast<int>(i)) << "the oldest go out";
+  }
+}
+
 TEST(BusFaults, DuplicateSendsCopies) {
   BusFaultInjector inj(faults(R"([[faults]]
 kind = "duplicate"

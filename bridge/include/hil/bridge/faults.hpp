@@ -194,9 +194,19 @@ class BusFaultInjector {
     Side to = Side::kToEcu;
     CanFrame frame{};
   };
+  // The frames of one id and direction in the queue, and the due time of the newest of them.
+  struct Held {
+    std::uint32_t count = 0;
+    std::int64_t last_due_ns = 0;
+  };
+  static constexpr std::size_t kSides = 3;                 // Side's values
+  static constexpr std::size_t kIds = kMaxStandardId + 1;  // 11-bit identifiers
+
+  [[nodiscard]] Held& held(Side to, std::uint32_t id) noexcept;
 
   std::vector<State> faults_;
   std::vector<Delayed> queue_;  // capacity fixed at construction
+  std::vector<Held> held_;      // [to * kIds + id], sized at construction (96 KiB)
   std::uint64_t seq_ = 0;
   InjectorCounters counters_{};
 };
