@@ -21,7 +21,8 @@ gtest_discover_tests(bridge_unit_tests PROPERTIES LABELS unit)
 
 # Counts allocations (hil_alloc_counter interposes malloc): its own executable.
 add_executable(bridge_rt_alloc_tests rt_alloc_test.cpp)
-target_link_libraries(bridge_rt_alloc_tests PRIVATE hil_can_bus hil_alloc_counter GTest::gtest_main hil_warnings)
+target_link_libraries(bridge_rt_alloc_tests PRIVATE hil_can_bus hil_faults hil_alloc_counter GTest::gtest_main
+  hil_warnings)
 gtest_discover_tests(bridge_rt_alloc_tests PROPERTIES LABELS unit)
 
 # Needs vcan0 (SocketCAN): GTEST_SKIP with the reason where it is absent.

@@ -371,6 +371,25 @@ start_s = 0.0
   EXPECT_EQ(r.out.back().frame, sync);
 }
 
+TEST(BusFaults, AFrameNoBusCarriesPassesThroughUnfaulted) {
+  // No CanBus delivers one; if one came, it goes on for the sink's bus to refuse, not faulted
+  // (nor indexed by an id outside the 11 bits).
+  BusFaultInjector inj(faults(R"([[faults]]
+kind = "flood"
+id = "0x000"
+rate_Hz = 20000
+start_s = 0.0
+)"),
+                       1);
+  Recorder r;
+  CanFrame bad = speed_frame(0);
+  bad.id = kMaxStandardId + 1;
+  inj.on_frame(Side::kToEcu, bad, 0, r);
+  ASSERT_EQ(of_id(r.out, bad.id).size(), 1u);
+  EXPECT_EQ(of_id(r.out, bad.id)[0].frame, bad);
+  EXPECT_EQ(inj.counters().blocked_by_flood, 0u);
+}
+
 TEST(BusFaults, BadTablesAreConfigErrorsNamingTheKey) {
   const auto error_of = [](const std::string& toml) {
     try {

@@ -1,17 +1,20 @@
 // The real-time path of the CAN layer does not allocate: encode/decode of every message, E2E
-// protect/check/supervise, in-memory bus send/receive, over many simulated 10 ms periods.
+// protect/check/supervise, in-memory bus send/receive, the bus fault injector (every bus kind,
+// frames held behind a delay that ends), over many simulated 10 ms periods.
 // Allocations counted by the shared counter (hil_alloc_counter) over a test window.
 #include <atomic>
 #include <cstdint>
 #include <cstdlib>
 #include <new>
 #include <tuple>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "hil/bridge/bus_load.hpp"
 #include "hil/bridge/can_db.hpp"
 #include "hil/bridge/e2e.hpp"
+#include "hil/bridge/faults.hpp"
 #include "hil/bridge/frame_codec.hpp"
 #include "hil/bridge/in_memory_can_bus.hpp"
 #include "hil/runtime/alloc_counter.hpp"
@@ -113,6 +116,64 @@ TEST(RealTimePath, TheCounterSeesAnAllocation) {
     n = window.count();
   }
   EXPECT_EQ(n, 1U);
+}
+
+TEST(RealTimePath, TheFaultInjectorDoesNotAllocate) {
+  if (!hil::runtime::allocation_counting_available()) GTEST_SKIP() << "no allocation counter under the sanitizers";
+  // Set-up (may allocate): delays that start and end (frames held behind them), with jitter and
+  // copies, and a fault of every other bus kind on the same ids.
+  std::vector<FaultSpec> faults;
+  const auto fault = [&](FaultKind kind, std::uint32_t id, std::int64_t start_ns, std::int64_t end_ns) -> FaultSpec& {
+    FaultSpec f;
+    f.kind = kind;
+    f.frame_id = id;
+    f.start_ns = start_ns;
+    f.end_ns = end_ns;
+    return faults.emplace_back(f);
+  };
+  for (std::int64_t k = 0; k < 40; ++k) {
+    const std::int64_t t = k * 1'000'000'000;
+    FaultSpec& d = fault(FaultKind::kDelay, db::SpeedSensors::kId, t, t + 300'000'000);
+    d.delay_ns = 35'000'000;
+    d.jitter_ns = 15'000'000;
+    fault(FaultKind::kDuplicate, db::SpeedSensors::kId, t + 200'000'000, t + 400'000'000).copies = 2;
+    fault(FaultKind::kDelay, db::ValveCommand::kId, t + 500'000'000, t + 700'000'000).delay_ns = 30'000'000;
+  }
+  fault(FaultKind::kFreezeCounter, db::HitchSensors::kId, 0, kForever);
+  fault(FaultKind::kDrop, db::ValveCommand::kId, 0, kForever).probability = 0.1;
+  fault(FaultKind::kCycleTime, db::HitchSensors::kId, 0, kForever).cycle_ns = 20'000'000;
+  FaultSpec& flood = fault(FaultKind::kFlood, 0x7FF, 0, kForever);
+  flood.rate_Hz = 500.0;
+  flood.dlc = 8;
+  BusFaultInjector injector(faults, 1);
+  struct CountingSink final : FaultSink {
+    std::uint64_t frames = 0;
+    void emit(Side, const CanFrame&) noexcept override { ++frames; }
+  } sink;
+  std::uint64_t allocations = 0;
+  {
+    AllocationWindow window;
+    for (std::int64_t k = 0; k < kPeriods; ++k) {
+      const std::int64_t now = k * kPeriod_ns;
+      for (const std::uint32_t id : {db::SpeedSensors::kId, db::HitchSensors::kId}) {
+        CanFrame f{};
+        f.id = id;
+        f.dlc = 8;
+        (void)e2e::protect(f, static_cast<std::uint8_t>(k & 0x0F));
+        injector.advance(now, sink);
+        injector.on_frame(Side::kToEcu, f, now, sink);
+      }
+      CanFrame cmd{};
+      cmd.id = db::ValveCommand::kId;
+      cmd.dlc = 5;
+      injector.advance(now + kPeriod_ns / 2, sink);
+      injector.on_frame(Side::kToPlant, cmd, now + kPeriod_ns / 2, sink);
+    }
+    allocations = window.count();
+  }
+  EXPECT_EQ(allocations, 0U);
+  EXPECT_GT(injector.counters().delayed, 1000U);
+  EXPECT_GT(sink.frames, static_cast<std::uint64_t>(kPeriods) * 2);
 }
 
 }  // namespace

@@ -157,6 +157,30 @@ class FaultSink {
   virtual void emit(Side to, const CanFrame& frame) noexcept = 0;
 };
 
+// What each bus fault guarantees (docs/testing.md; test/bridge/faults_property_test.cpp checks
+// them over random schedules). A fault acts on a frame when the frame arrives inside its window
+// [start, end) (a zero-length window never); "its id" is the fault's frame id.
+//   every kind      One sender's frames of one id and direction never overtake each other (as on
+//                   a bus): a frame that arrives while older frames of its id and direction are
+//                   held is held behind them, out no earlier than the last of them. A frame
+//                   outside every window, with none of its id held, passes unchanged at once.
+//                   No fault invents a frame of a sender's id; flood is the one that adds frames.
+//   drop, stop      only remove frames of their id (drop: the first `burst`, or each with its
+//                   seeded probability).
+//   cycle_time      only removes frames of its id: one passes per new cycle.
+//   delay           holds every frame of its id by delay_s plus a seeded uniform draw in
+//                   [0, jitter_s] (overlapping delays add up), then delivers it exactly once, in
+//                   order; lost only when the queue (kQueueCapacity frames) is full, counted in
+//                   queue_full. A jitter draw shorter than the previous frame's does not reorder.
+//   duplicate       emits `copies` extra copies right after each frame of its id (adjacent, also
+//                   when delayed).
+//   corrupt_crc, freeze_counter, jump_counter, wrong_dlc, flip_bits, force_raw
+//                   modify frames of their id only (never their id or order).
+//   flood           adds frames of its own id to both sides, at its rate, only inside its window
+//                   (released by advance()); saturating the bus with a higher priority, it
+//                   removes the frames of lower priority (counted in blocked_by_flood).
+//   LockstepSync    never touched: out at once, unchanged, whatever the schedule.
+// Deterministic: the same schedule and seed give the same frames at the same times.
 class BusFaultInjector {
  public:
   static constexpr std::size_t kQueueCapacity = 4096;
