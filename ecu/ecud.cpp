@@ -13,6 +13,7 @@
 #include "hil/bridge/open_bus.hpp"
 #include "hil/ecu/design.hpp"
 #include "hil/ecu/task.hpp"
+#include "hil/runtime/cli.hpp"
 #include "hil/runtime/daemon.hpp"
 #include "hil/runtime/json.hpp"
 #include "hil/runtime/output.hpp"
@@ -133,7 +134,7 @@ int main(int argc, char** argv) {
     app.add_option("--kill-at", o.kill_at_s,
                    "lockstep: die by SIGKILL at this bench time [s], before answering its period (a process fault "
                    "at exactly its period; hil run passes it)");
-    CLI11_PARSE(app, argc, argv);
+    if (const auto rc = hil::runtime::parse_command_line(app, argc, argv, "ecud")) return *rc;
     return run(o);
   });
 }

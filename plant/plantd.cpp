@@ -13,6 +13,7 @@
 #include "hil/ecu/config.hpp"
 #include "hil/plant/executive.hpp"
 #include "hil/plant/profile.hpp"
+#include "hil/runtime/cli.hpp"
 #include "hil/runtime/daemon.hpp"
 #include "hil/runtime/json.hpp"
 #include "hil/runtime/stop.hpp"
@@ -157,7 +158,7 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     app.add_flag("!--no-host", o.drive_target, "do not send HostCommand (target from cansend or another host)");
     app.add_option("--csv", o.csv, "write the control-period series here at exit");
-    CLI11_PARSE(app, argc, argv);
+    if (const auto rc = hil::runtime::parse_command_line(app, argc, argv, "plantd")) return *rc;
     return run(o);
   });
 }

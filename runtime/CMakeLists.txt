@@ -5,6 +5,7 @@
 find_package(nlohmann_json 3.10 REQUIRED)
 
 add_library(hil_runtime STATIC
+  src/cli.cpp
   src/clock.cpp
   src/csv.cpp
   src/daemon.cpp

@@ -11,7 +11,7 @@ void add_daemon_options(CLI::App& app, DaemonOptions& o, const char* lockstep_he
   app.add_flag("--lockstep", o.lockstep, lockstep_help);
   app.add_option("--overrun-policy", o.overrun, "real time: abort | log | tolerate:N")->capture_default_str();
   app.add_flag("--mlockall", o.mlock, "lock memory");
-  app.add_option("--rt-priority", o.priority, "SCHED_FIFO priority (0: normal scheduler)");
+  app.add_option("--rt-priority", o.priority, "SCHED_FIFO priority (0: normal scheduler)")->check(CLI::Range(0, 99));
   app.add_option("--cpu", o.cpu, "pin to this CPU");
   app.add_option("--summary-json", o.summary, "write counters and timing here at exit");
   app.add_option("--lcm-url", o.lcm_url, "LCM URL of the telemetry")->capture_default_str();

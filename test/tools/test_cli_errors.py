@@ -72,7 +72,7 @@ def main():
         ("soak with a bad duration", ["soak", "--duration", "10x"], 2, "--duration 10x: not a duration"),
         ("soak without its bus", ["soak", "--duration", "5s", "--can", "nonexistent0", "--out",
                                   os.path.join(work, "soak 'run'")], 3, "nonexistent0"),
-        ("no subcommand", [], 106, "A subcommand is required"),
+        ("no subcommand", [], 2, "hil: A subcommand is required"),
     ]
     failed = 0
     for name, args, code, needle in cases:

@@ -26,6 +26,7 @@
 #include "hil/bridge/fault_bus.hpp"
 #include "hil/bridge/open_bus.hpp"
 #include "hil/plant/scenario.hpp"
+#include "hil/runtime/cli.hpp"
 #include "hil/runtime/daemon.hpp"
 #include "hil/runtime/json.hpp"
 #include "hil/runtime/output.hpp"
@@ -206,7 +207,7 @@ int main(int argc, char** argv) {
     app.add_option("--idle-stop", o.idle_stop_s, "stop after this long without a frame, once frames came (0: never)");
     app.add_option("--summary-json", o.summary, "write the counters here at exit");
     app.add_option("--ready-file", o.ready_file, "write this file once both buses are open");
-    CLI11_PARSE(app, argc, argv);
+    if (const auto rc = hil::runtime::parse_command_line(app, argc, argv, "hil-gatewayd")) return *rc;
     return run(o);
   });
 }

@@ -193,7 +193,8 @@ void add_run_command(CLI::App& app) {
   cmd->add_option("--out", o->out, "run folder (default: runs/<scenario>-<controller>-<time>)");
   cmd->add_option("--overrun-policy", o->overrun, "real time: abort | log | tolerate:N")->capture_default_str();
   cmd->add_flag("--mlockall", o->mlock, "lock the daemons' memory");
-  cmd->add_option("--rt-priority", o->priority, "SCHED_FIFO priority of the daemons (0: normal)");
+  cmd->add_option("--rt-priority", o->priority, "SCHED_FIFO priority of the daemons (0: normal)")
+      ->check(CLI::Range(0, 99));
   cmd->add_option("--plantd", o->plantd, "plantd binary")->capture_default_str();
   cmd->add_option("--ecud", o->ecud, "ecud binary")->capture_default_str();
   cmd->add_option("--gatewayd", o->gatewayd, "hil-gatewayd binary")->capture_default_str();

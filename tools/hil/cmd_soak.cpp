@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -113,14 +114,17 @@ void add_soak_command(CLI::App& app) {
   cmd->add_option("--out", o->out, "run folder (default: runs/soak-<controller>-<time>, by hil run)");
   cmd->add_flag("!--no-mlockall", o->mlock,
                 "do not lock the daemons' memory (then pages fault in as the series fills)");
-  cmd->add_option("--rt-priority", o->priority, "SCHED_FIFO priority of the daemons (0: normal)");
+  cmd->add_option("--rt-priority", o->priority, "SCHED_FIFO priority of the daemons (0: normal)")
+      ->check(CLI::Range(0, 99));
   cmd->add_flag("!--no-record", o->record, "do not start lcm-logger and candump");
   cmd->add_option("--warmup", o->warmup_fraction, "share of the run before the memory baseline is taken")
       ->check(CLI::Range(0.0, 0.9))
       ->capture_default_str();
   cmd->add_option("--max-overruns", o->max_overruns, "overruns + skipped ticks of plantd and ecud allowed")
+      ->check(CLI::Range(0LL, std::numeric_limits<long long>::max()))
       ->capture_default_str();
   cmd->add_option("--max-growth-kB", o->max_growth_kB, "resident-memory growth per daemon allowed after the warm-up")
+      ->check(CLI::Range(0LL, std::numeric_limits<long long>::max()))
       ->capture_default_str();
   add_bench_options(cmd, o->bench);
   cmd->callback([o] {

@@ -6,12 +6,14 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
+#include "hil/runtime/cli.hpp"
 #include "hil/runtime/toml_reader.hpp"
 
 // Exit codes: 0 ok; 1 an error (the message names the file or the cause); 2 a configuration
 // error (file, key and value named); 3 no CAN interface (hil run) or an integrator failure; 4 an
-// incomplete log (hil report); 5 a recorder failed (hil run); 105/106 bad command line; 130
-// interrupted.
+// incomplete log (hil report); 5 a recorder failed (hil run); 130 interrupted. A bad command line
+// (a value of the wrong type or out of its range, an unknown or missing option) is a
+// configuration error too: 2, option and value named (runtime/cli.hpp).
 namespace hil::cli {
 
 void add_bench_options(CLI::App* cmd, BenchOptions& o, const char* default_profile) {
@@ -62,11 +64,7 @@ int main(int argc, char** argv) {
     hil::cli::add_score_command(app);
     hil::cli::add_set_get_commands(app);
     hil::cli::add_console_command(app);
-    try {
-      app.parse(argc, argv);
-    } catch (const CLI::ParseError& e) {
-      return app.exit(e);
-    }
+    if (const auto rc = hil::runtime::parse_command_line(app, argc, argv, "hil")) return *rc;
   } catch (const hil::cli::CommandResult& r) {
     return r.code;
   } catch (const hil::runtime::ConfigError& e) {

@@ -1,7 +1,8 @@
 // What plantd and ecud share: their real-time and telemetry command-line options, and the
 // top-level error handling. Exit codes of both daemons:
 //   0 the run ended (its duration, --max-run, or SIGINT/SIGTERM)    1 an error (message on stderr)
-//   2 a configuration error (file, key and value named)              4 stopped by the overrun policy
+//   2 a configuration error (file, key and value named; or a bad command line, runtime/cli.hpp)
+//   4 stopped by the overrun policy
 #pragma once
 
 #include <functional>
