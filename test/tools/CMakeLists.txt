@@ -3,6 +3,11 @@ add_test(NAME cli_rejects_bad_input
   COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_errors.py $<TARGET_FILE:hil>
           ${HIL_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/cli_errors $<TARGET_FILE:plantd> $<TARGET_FILE:ecud>)
 set_tests_properties(cli_rejects_bad_input PROPERTIES LABELS unit TIMEOUT 120)
+# Every numeric option of every hil subcommand and daemon, read from its --help, given bad values.
+add_test(NAME cli_rejects_bad_values
+  COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_cli_values.py $<TARGET_FILE:hil> ${HIL_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/cli_values $<TARGET_FILE:plantd> $<TARGET_FILE:ecud> $<TARGET_FILE:hil-gatewayd>)
+set_tests_properties(cli_rejects_bad_values PROPERTIES LABELS unit TIMEOUT 300)
 
 add_executable(test_smc_design test_smc_design.cpp)
 target_compile_definitions(test_smc_design PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")
