@@ -17,7 +17,7 @@ constexpr std::uint32_t kBool = HIL_PARAM_BOOLEAN;
 
 // The tables. Defaults are this project's tuning (config/ecu.toml says why); the bus ids of the
 // built-ins' parameters are their slot's base (16, 32, 48) plus the row (params.hpp).
-constexpr std::array<hil_param_desc, 8> kSmcParams{{
+constexpr std::array<hil_param_desc, 9> kSmcParams{{
     {"sliding_coeff_C", "1", 1e-3, 100.0, 1.0, "sliding mode coefficient C", kLive},
     {"epsilon_per_s", "1/s", 0.0, 100.0, 1.2, "constant-rate reaching term eps", kLive},
     {"k_per_s", "1/s", 0.0, 100.0, 0.01, "exponential reaching term k", kLive},
@@ -26,6 +26,7 @@ constexpr std::array<hil_param_desc, 8> kSmcParams{{
     {"depth_min_m", "m", 0.0, 0.5, 0.05, "smallest depth demand", 0},
     {"depth_max_m", "m", 0.01, 0.8, 0.34, "largest depth demand", 0},
     {"min_depth_for_soil_estimate_m", "m", 0.001, 0.3, 0.02, "depth below which the soil estimate is held", 0},
+    {"soil_k_min_N_per_m2", "N/m^2", 100.0, 1e6, 10000.0, "floor of the soil resistance estimate", 0},
 }};
 
 constexpr std::array<hil_param_desc, 13> kFuzzyParams{{
@@ -196,6 +197,7 @@ SmcParams smc_params(const double* v, const hil_calibration& c) {
   s.depth_min_m = f(v[5]);
   s.depth_max_m = f(v[6]);
   s.min_depth_for_soil_estimate_m = f(v[7]);
+  s.soil_k_min_N_per_m2 = f(v[8]);
   s.soil_k_initial_N_per_m2 = f(c.soil_k_N_per_m2);
   s.valve = valve_calibration(c);
   return s;

@@ -84,6 +84,11 @@ EcuConfig load_ecu_config(const std::filesystem::path& path, std::vector<runtime
     c.period_s = t.number("period_s", "s", 1e-3, 0.1, "control period of the ECU task");
     c.step_budget_s = t.number("step_budget_s", "s", 1e-6, 0.1,
                                "CPU time one controller step may take (more: ControllerFault, safe state)");
+    // 0 would divide by zero in the node's status cycle: refused here, naming file, key and value.
+    if (t.has("status_every_periods")) {
+      c.status_every_periods = static_cast<std::uint16_t>(
+          t.integer("status_every_periods", 1, 1000, "EcuStatus every this many control periods, at least 1"));
+    }
     t.finish();
     if (c.step_budget_s > c.period_s) {
       throw ConfigError(t.where("step_budget_s") + " = " + number(c.step_budget_s) +

@@ -146,6 +146,7 @@ EcuNodeSettings ecu_node_settings(const EcuConfig& ecu, const plant::OperatingSt
   s.valve_min_V = static_cast<float>(op.params.valve.min_V);
   s.valve_max_V = static_cast<float>(op.params.valve.max_V);
   s.step_budget_ns = std::llround(ecu.step_budget_s * 1e9);
+  s.status_every_periods = ecu.status_every_periods;
   s.target_slip_initial = static_cast<float>(initial_target);
   s.controller_initial = controller;
   s.inputs = input_calibration(ecu, op);

@@ -4,27 +4,33 @@
 
 namespace hil::ecu {
 
-const SensorSignals& InputProcessing::update(const RawInputs& in) noexcept {
+const SensorSignals& InputProcessing::update(const RawInputs& in, bool speeds_valid) noexcept {
   const auto& c = cal_;
   s_.ground_speed_mps = in.ground_speed_mps;
   s_.theoretical_speed_mps = in.wheel_speed_rad_s * c.rolling_radius_m;
-  // Slip from the two measured speeds, 1 - v / v_t, through the ECU's filter.
-  // No radar pulses while the wheels turn means no ground speed: the slip is at its maximum (a
-  // stalled tractor, or a silent radar: either way lifting is the safe reaction).
-  float slip = 0.0f;
-  if (in.wheel_speed_valid && s_.theoretical_speed_mps > c.min_theoretical_speed_mps) {
-    const float ground = in.ground_speed_valid ? in.ground_speed_mps : 0.0f;
-    slip = 1.0f - ground / s_.theoretical_speed_mps;
-    slip = slip < 0.0f ? 0.0f : (slip > c.max_slip ? c.max_slip : slip);
-  }
-  raw_slip_ = slip;
-  if (!started_ || !(c.slip_filter_time_constant_s > 0.0f)) {
-    s_.slip = slip;
+  // Slip from the two measured speeds, 1 - v / v_t, through the ECU's filter, only while both are
+  // measured. A speed sensor that reports no measurement (or frames that are not valid) leaves the
+  // slip unknown: the ECU is Safe then (node.cpp) and the slip, filtered and unfiltered, holds its
+  // last value; no made-up value (a "full slip" of a silent radar) is fed to the filter, and the
+  // first valid measurement re-seeds it, so the slip the ECU controls on when it is back in Run is
+  // the measured one, not a lag behind a value that never was (docs/reliability.md).
+  if (!speeds_valid) {
+    started_ = false;
   } else {
-    const float alpha = 1.0f - std::exp(-c.period_s / c.slip_filter_time_constant_s);
-    s_.slip += alpha * (slip - s_.slip);
+    float slip = 0.0f;
+    if (s_.theoretical_speed_mps > c.min_theoretical_speed_mps) {
+      slip = 1.0f - in.ground_speed_mps / s_.theoretical_speed_mps;
+      slip = slip < 0.0f ? 0.0f : (slip > c.max_slip ? c.max_slip : slip);
+    }
+    raw_slip_ = slip;
+    if (!started_ || !(c.slip_filter_time_constant_s > 0.0f)) {
+      s_.slip = slip;
+    } else {
+      const float alpha = 1.0f - std::exp(-c.period_s / c.slip_filter_time_constant_s);
+      s_.slip += alpha * (slip - s_.slip);
+    }
+    started_ = true;
   }
-  started_ = true;
   // Hitch: the stroke as measured; depth through the nominal linkage map.
   s_.stroke_m = in.stroke_m;
   const float depth = c.nominal_depth_m - c.depth_gain * (in.stroke_m - c.nominal_stroke_m);

@@ -253,12 +253,15 @@ void EcuNode::run_period(std::int64_t now_ns, std::uint8_t echo) noexcept {
   }
   // A speed sensor that reports no measurement (the radar's or the wheel's valid bit clear): slip
   // cannot be computed, the ECU does not control on it.
-  if (checker_.valid(db::SpeedSensors::kId) && (!raw_.ground_speed_valid || !raw_.wheel_speed_valid)) {
+  const bool speed_frames_valid = checker_.valid(db::SpeedSensors::kId);
+  const bool speeds_measured = raw_.ground_speed_valid && raw_.wheel_speed_valid;
+  if (speed_frames_valid && !speeds_measured) {
     faults |= Bit::kSensorInvalid;
     sensors_valid = false;
   }
-  // The inputs are processed every period (the slip filter runs on), controlling or not.
-  const SensorSignals& signals = inputs_.update(raw_);
+  // The inputs are processed every period, controlling or not: the slip filter runs on valid
+  // speeds, holds without them and starts afresh from the first valid ones (inputs.hpp).
+  const SensorSignals& signals = inputs_.update(raw_, speed_frames_valid && speeds_measured);
   ControllerInstance* ctrl = active();
   const auto previous = state_;
   if (!sensors_valid) {

@@ -39,9 +39,13 @@ float SlidingModeController::update(const SensorSignals& in, float target) noexc
   const float r = reaching_law(s);
   const float force_N = equivalent_control_N(in, r);
 
-  // Soil specific resistance seen by the plough (held while it is nearly out of the ground).
+  // Soil specific resistance seen by the plough (held while it is nearly out of the ground), no
+  // less than its floor: a draft near zero (or pushing) with the plough in the ground is no soil
+  // (a void, a draft pin that fails), and k_hat -> 0 would make every depth demand infinite
+  // (clamped to the deepest), the opposite of what a soil that gives way asks for.
   if (in.depth_m > p_.min_depth_for_soil_estimate_m) {
-    soil_k_hat_ = in.draft_N / (in.depth_m * p_.plough_width_m);
+    const float k = in.draft_N / (in.depth_m * p_.plough_width_m);
+    soil_k_hat_ = k > p_.soil_k_min_N_per_m2 ? k : p_.soil_k_min_N_per_m2;  // also catches NaN
   }
   // Force demand -> draft demand -> depth demand.
   const float draft_demand_N = (force_N - p_.coeff.k0_N) / p_.coeff.hitch_force_per_draft;

@@ -2,8 +2,12 @@
 // their recovery, host commands, lockstep pairing.
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <optional>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -241,7 +245,7 @@ TEST(Nodes, EveryGainIsReadAndWrittenOverParamSetAndRefusedOutOfItsRange) {
       EXPECT_EQ(live(), v) << p.name;
     }
   }
-  EXPECT_EQ(read_only, 3 + 5 + 1) << "SMC 3, fuzzy PID 5, PID 1 configure-time parameters";
+  EXPECT_EQ(read_only, 4 + 5 + 1) << "SMC 4, fuzzy PID 5, PID 1 configure-time parameters";
   EXPECT_EQ(gains, 16) << "SMC 5, fuzzy PID 8, PID 3";
   const auto ack = param_request(b, 99, 1.0f, true, next());
   ASSERT_TRUE(ack.has_value());
@@ -330,6 +334,102 @@ TEST(Nodes, EcuRejectsSensorFramesWithASignalOutsideItsDbcRange) {
   // Four errors in a row empty the leaky bucket's margin, as four CRC errors would: safe state.
   EXPECT_EQ(b.ecu.state(), db::EcuState::kSafe);
   EXPECT_EQ(b.ecu.last_valve_V(), 2.8f);
+}
+
+// The test as the plant: sensor frames with chosen values (a steady operating point, slip `slip`
+// at 2 m/s theoretical speed; `radar_valid` false: the radar reports no measurement).
+struct SensorSender {
+  explicit SensorSender(Bench& bench) : b(bench) {}
+  Bench& b;
+  float rolling_radius_m = ecu::input_calibration(b.ecu_cfg, b.ecu_tractor).rolling_radius_m;
+  bridge::e2e::AliveCounter speed{}, hitch{}, engine{};
+  std::int64_t t = 0;
+  void period(float slip, bool radar_valid = true, double draft_N = 7000.0) {
+    db::SpeedSensors s;
+    s.wheel_speed_radps = 2.0 / rolling_radius_m;
+    s.wheel_speed_valid = true;
+    s.ground_speed_mps = radar_valid ? 2.0 * (1.0 - slip) : 0.0;
+    s.ground_speed_valid = radar_valid;
+    db::HitchSensors h;
+    h.hitch_position_m = 0.0883;
+    h.cylinder_pressure_Pa = 5e6;
+    h.draft_force_N = draft_N;
+    db::EngineStatus e;
+    e.engine_speed_rpm = 2000.0;
+    e.actual_torque_pct = 60.0;
+    bridge::CanFrame f{};
+    (void)bridge::encode_frame(s, speed.next(), f);
+    EXPECT_EQ(b.tester.send(f), bridge::BusStatus::kOk);
+    (void)bridge::encode_frame(h, hitch.next(), f);
+    EXPECT_EQ(b.tester.send(f), bridge::BusStatus::kOk);
+    (void)bridge::encode_frame(e, engine.next(), f);
+    EXPECT_EQ(b.tester.send(f), bridge::BusStatus::kOk);
+    t += 10 * kMs;
+    b.ecu.receive(t);
+    b.ecu.run_period(t);
+  }
+};
+
+// Recovery starts from fresh state: while the radar reports no measurement the slip is unknown
+// (Safe), and in the first period back in Run the ECU's slip is the measured one, not its filter
+// on its way down from a made-up full slip (which had the SMC lift at full voltage).
+TEST(Nodes, BackInRunAfterASilentRadarTheEcuSlipIsTheMeasuredOne) {
+  Bench b;
+  SensorSender plant{b};
+  for (int k = 0; k < 50; ++k) plant.period(0.2f);
+  ASSERT_EQ(b.ecu.state(), db::EcuState::kRun);
+  EXPECT_NEAR(b.ecu.sensors().slip, 0.2f, 1e-3f);
+  for (int k = 0; k < 50; ++k) plant.period(0.2f, false);  // 0.5 s without radar pulses
+  EXPECT_EQ(b.ecu.state(), db::EcuState::kSafe);
+  EXPECT_NE(b.ecu.fault_flags() & db::EcuStatus::FaultFlagsBit::kSensorInvalid, 0);
+  plant.period(0.25f);
+  ASSERT_EQ(b.ecu.state(), db::EcuState::kRun);
+  EXPECT_NEAR(b.ecu.sensors().slip, 0.25f, 1e-3f);
+  EXPECT_NEAR(b.ecu.telemetry_sample(plant.t).slip_unfiltered, 0.25f, 1e-3f);
+}
+
+// The draft pins measure to +-40 kN (config/profiles: full_scale_N): a real large draft reaches the
+// controller, it is neither out of the frame's range nor a reason for the safe state.
+TEST(Nodes, ALargeDraftWithinThePinsRangePassesTheEcuChecks) {
+  Bench b;
+  SensorSender plant{b};
+  for (int k = 0; k < 50; ++k) plant.period(0.2f, true, 38000.0);
+  EXPECT_EQ(b.ecu.state(), db::EcuState::kRun);
+  EXPECT_EQ(b.ecu.counters().sensor_frames_out_of_range, 0u);
+  EXPECT_EQ(b.ecu.counters().sensor_frames_rejected, 0u);
+  EXPECT_EQ(b.ecu.fault_flags(), 0);
+  EXPECT_EQ(b.ecu.raw_inputs().draft_N, 38000.0f);
+  EXPECT_EQ(b.ecu.sensors().draft_N, 38000.0f);
+}
+
+// The EcuStatus cycle is a modulo by [control] status_every_periods: 0 is refused at load, the
+// message naming the file, the key and the value.
+TEST(Nodes, AnEcuConfigWithStatusEveryZeroPeriodsIsRefusedAtLoad) {
+  const auto dir = std::filesystem::temp_directory_path() / "hil_test_nodes_status";
+  std::filesystem::create_directories(dir);
+  std::ifstream in(test::config_dir() / "ecu.toml");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string key = "status_every_periods = 10";
+  ASSERT_NE(text.find(key), std::string::npos);
+  text.replace(text.find(key), key.size(), "status_every_periods = 0");
+  const std::string tractor = "tractor = \"plant.toml\"";
+  ASSERT_NE(text.find(tractor), std::string::npos);
+  text.replace(text.find(tractor), tractor.size(),
+               "tractor = \"" + (test::config_dir() / "plant.toml").string() + "\"");
+  const auto path = dir / "ecu.toml";
+  std::ofstream(path) << text;
+  try {
+    (void)ecu::load_ecu_config(path);
+    ADD_FAILURE() << "status_every_periods = 0 was accepted";
+  } catch (const runtime::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(path.string() + ": [control] status_every_periods = 0 is out of range [1, "),
+              std::string::npos)
+        << e.what();
+  }
+  text.replace(text.find("status_every_periods = 0"), 24, "status_every_periods = 5");
+  std::ofstream(path) << text;
+  EXPECT_EQ(ecu::load_ecu_config(path).status_every_periods, 5);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(Nodes, PlantRejectsAValveCommandOutsideItsDbcRange) {

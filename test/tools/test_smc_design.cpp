@@ -1,6 +1,7 @@
 // The sliding-mode controller's design against the plant: boundary layer, the sign conditions of
 // eq. (7)-(8), and the coefficients of eq. (12) against an independent finite-difference
 // derivation on the plant model.
+#include <algorithm>
 #include <cmath>
 #include <functional>
 
@@ -142,6 +143,36 @@ TEST(SmcDesign, Eq12CoefficientsMatchAFiniteDifferenceDerivationOnThePlant) {
       EXPECT_NEAR(eq12, plant_force, 0.02 * k1_here) << "soil " << soil << " slip " << slip << ": eq12 " << eq12
                                                      << " N, plant " << plant_force << " N, present " << now << " N";
     }
+  }
+}
+
+// The soil estimate k_hat = R_H / (a b_w) has its floor (ecu.toml [smc] soil_k_min_N_per_m2): a
+// draft near zero (or pushing) with the plough in the ground is no soil, and k_hat -> 0 would turn
+// every depth demand a* = R_H* / (k_hat b_w) into infinity (the deepest limit).
+TEST(SmcDesign, TheSoilEstimateHasAFloorSoANearZeroDraftGivesAFiniteDepthDemand) {
+  const auto cfg = ecu_config();
+  const auto nominal = ecu::nominal_tractor(cfg);
+  const auto values = ecu::controller_parameters(cfg, ecu::ControllerType::builtin(0));
+  const auto sp = ecu::smc_params(values.data(), ecu::controller_calibration(cfg, nominal));
+  ASSERT_EQ(sp.soil_k_min_N_per_m2, 10000.0f);  // config/ecu.toml
+  const plant::TractorPlant p(nominal.params);
+  const double k_soil = nominal.params.operating_point.soil_k_N_per_m2;
+  ecu::SensorSignals in = sensors(p.outputs(nominal.x0, {nominal.params.valve.neutral_V, k_soil}));
+  ecu::SlidingModeController smc(sp);
+  (void)smc.update(in, in.slip);
+  EXPECT_NEAR(smc.soil_k_estimate_N_per_m2(), in.draft_N / (in.depth_m * sp.plough_width_m), 1.0f);
+  // The depth demand follows from the floor for the force demand of this period (a finite a*,
+  // then the depth limits; not R_H* / (0 b_w)).
+  const auto expected_depth = [&](const ecu::SlidingModeController& c) {
+    const float draft_demand = (c.telemetry().command - sp.coeff.k0_N) / sp.coeff.hitch_force_per_draft;
+    return std::clamp(draft_demand / (sp.soil_k_min_N_per_m2 * sp.plough_width_m), sp.depth_min_m, sp.depth_max_m);
+  };
+  for (const float draft : {1.0f, 0.0f, -500.0f}) {
+    in.draft_N = draft;
+    (void)smc.update(in, in.slip + 0.05f);  // the slip 0.05 below target: go deeper, moderately
+    EXPECT_EQ(smc.soil_k_estimate_N_per_m2(), sp.soil_k_min_N_per_m2) << draft;
+    EXPECT_TRUE(std::isfinite(smc.depth_demand_m())) << draft;
+    EXPECT_NEAR(smc.depth_demand_m(), expected_depth(smc), 1e-5f) << draft;
   }
 }
 

@@ -118,9 +118,10 @@ Series difference(const Series& a, const Series& b) {
 }
 
 E::Ref read_ref(TomlReader& t, const std::string& key) {
-  const std::string r = t.string(key, {"start", "end", "fault_start", "fault_end"}, "a point in the run");
+  const std::string r = t.string(key, {"start", "end", "fault_start", "fault_end", "recovery"}, "a point in the run");
   if (r == "start") return E::Ref::kStart;
   if (r == "end") return E::Ref::kEnd;
+  if (r == "recovery") return E::Ref::kRecovery;
   return r == "fault_start" ? E::Ref::kFaultStart : E::Ref::kFaultEnd;
 }
 
@@ -188,13 +189,14 @@ Expectation read_expectation(TomlReader& t, const TestCase& c) {
   if (t.has("fault")) {
     e.fault = static_cast<int>(t.integer("fault", 1, 1000, "the [[faults]] entry the window refers to (1-based)"));
   }
-  const bool uses_fault = e.from == E::Ref::kFaultStart || e.from == E::Ref::kFaultEnd ||
-                          e.until == E::Ref::kFaultStart || e.until == E::Ref::kFaultEnd;
+  const auto after_fault = [](E::Ref r) { return r == E::Ref::kFaultEnd || r == E::Ref::kRecovery; };
+  const bool uses_fault =
+      e.from == E::Ref::kFaultStart || e.until == E::Ref::kFaultStart || after_fault(e.from) || after_fault(e.until);
   if (uses_fault && static_cast<std::size_t>(e.fault) > c.scenario.faults.size()) {
     throw ConfigError(t.where("fault") + ": the case has " + std::to_string(c.scenario.faults.size()) +
                       " [[faults]], the window refers to fault " + std::to_string(e.fault));
   }
-  if (uses_fault && (e.from == E::Ref::kFaultEnd || e.until == E::Ref::kFaultEnd) &&
+  if (uses_fault && (after_fault(e.from) || after_fault(e.until)) &&
       c.scenario.faults[static_cast<std::size_t>(e.fault - 1)].end_ns == bridge::kForever) {
     throw ConfigError(t.where("from") + ": fault " + std::to_string(e.fault) +
                       " lasts to the end: it has no fault_end");
@@ -203,14 +205,24 @@ Expectation read_expectation(TomlReader& t, const TestCase& c) {
   return e;
 }
 
-double ref_time(E::Ref r, int fault, const TestCase& c, double duration_s) {
+double ref_time(E::Ref r, int fault, const TestCase& c, const CaseRecording& rec) {
   switch (r) {
     case E::Ref::kStart:
       return 0.0;
     case E::Ref::kEnd:
-      return duration_s;
+      return rec.duration_s;
     case E::Ref::kFaultStart:
       return static_cast<double>(c.scenario.faults[static_cast<std::size_t>(fault - 1)].start_ns) * 1e-9;
+    case E::Ref::kRecovery: {
+      // The first ECU period in Run at or after the fault's end; never back: past the run's end
+      // (an empty window, which fails).
+      const double end_s = static_cast<double>(c.scenario.faults[static_cast<std::size_t>(fault - 1)].end_ns) * 1e-9;
+      for (const auto& e : rec.log.ecu) {
+        const double t = static_cast<double>(e.utime) * 1e-6;
+        if (t >= end_s - 1e-9 && e.state == static_cast<std::int8_t>(bridge::db::EcuState::kRun)) return t;
+      }
+      return std::numeric_limits<double>::infinity();
+    }
     default:
       return static_cast<double>(c.scenario.faults[static_cast<std::size_t>(fault - 1)].end_ns) * 1e-9;
   }
@@ -247,8 +259,8 @@ std::string value_text(const Expectation& e, double v) {
 AssertionResult evaluate_one(const Expectation& e, const TestCase& c, const CaseRecording& rec) {
   AssertionResult a;
   a.name = e.name;
-  const double t0 = ref_time(e.from, e.fault, c, rec.duration_s) + e.after_s;
-  const double t1 = ref_time(e.until, e.fault, c, rec.duration_s) + e.until_after_s;
+  const double t0 = ref_time(e.from, e.fault, c, rec) + e.after_s;
+  const double t1 = ref_time(e.until, e.fault, c, rec) + e.until_after_s;
   const double eps = 1e-9;
   if (e.check == E::Check::kFinite) {
     std::size_t bad = 0;

@@ -8,6 +8,7 @@
 // not set takes the table's default.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <utility>
@@ -22,6 +23,9 @@ struct EcuConfig {
   std::filesystem::path path;  // the file it was read from (for messages)
   double period_s = 0.0;       // the one source of the control period (plantd reads it too)
   double step_budget_s = 0.0;  // a controller step taking more CPU time -> ControllerFault
+  // EcuStatus every this many control periods ([control] status_every_periods, optional: the
+  // DBC's 100 ms cycle at the 10 ms period); at least 1 (the node sends it on period % n == 1).
+  std::uint16_t status_every_periods = 10;
   // The tractor as the ECU's calibration knows it (a plant.toml-format file; [calibration]
   // tractor, relative to ecu.toml): the nominal tractor, never the running plant.
   std::filesystem::path tractor_file;

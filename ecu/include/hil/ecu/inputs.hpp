@@ -45,8 +45,10 @@ class InputProcessing {
  public:
   explicit InputProcessing(const InputCalibration& cal) noexcept : cal_(cal) {}
   void reset() noexcept { started_ = false; }
-  // Once per control period, from the newest inputs.
-  const SensorSignals& update(const RawInputs& in) noexcept;
+  // Once per control period, from the newest inputs. `speeds_valid`: both speeds are measured
+  // (their valid bits) and their frames valid; without it the slip holds, and the next valid
+  // measurement re-seeds its filter.
+  const SensorSignals& update(const RawInputs& in, bool speeds_valid) noexcept;
   [[nodiscard]] const SensorSignals& signals() const noexcept { return s_; }
   [[nodiscard]] float unfiltered_slip() const noexcept { return raw_slip_; }
   [[nodiscard]] const InputCalibration& calibration() const noexcept { return cal_; }

@@ -23,7 +23,7 @@ struct EcuNodeSettings {
   std::int64_t period_ns = 10'000'000;           // the 10 ms task
   std::int64_t sensor_timeout_ns = 100'000'000;  // 10 periods without valid sensors -> safe
   std::uint16_t recovery_frames = 10;            // a run of valid frames before leaving safe
-  std::uint16_t status_every_periods = 10;       // EcuStatus on its 100 ms cycle
+  std::uint16_t status_every_periods = 10;       // EcuStatus on its 100 ms cycle; >= 1 (ecu.toml)
   std::int64_t step_budget_ns = 2'000'000;       // CPU time of one controller step; more -> ControllerFault
   float neutral_V = 2.8f;
   float valve_min_V = 0.0f, valve_max_V = 5.0f;  // the drive range a controller's output must keep

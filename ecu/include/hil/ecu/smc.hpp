@@ -50,6 +50,7 @@ struct SmcParams {
   float position_gain_per_s;            // K_x of the inner piston position loop
   float depth_min_m, depth_max_m;       // depth demand limits
   float min_depth_for_soil_estimate_m;  // below it k_hat keeps its last value
+  float soil_k_min_N_per_m2;            // floor of k_hat: a draft near 0 in the ground is no soil
   float soil_k_initial_N_per_m2;        // k_hat before the first estimate
   ValveCalibration valve;
 };
@@ -85,6 +86,7 @@ class SlidingModeController final : public SlipController {
   float reaching_law(float s) const noexcept;
   float equivalent_control_N(const SensorSignals& in, float reaching) const noexcept;
   float depth_demand_m() const noexcept { return depth_demand_m_; }
+  float soil_k_estimate_N_per_m2() const noexcept { return soil_k_hat_; }
 
  private:
   SmcParams p_;

@@ -16,7 +16,8 @@
 // takes the names of ecu.state: Init, Run, Safe, and of ecu.controller_id). Signals: plant.<column>
 // and ecu.<column> (the CSV column names, docs/telemetry.md), ecu.fault_flags.<Bit> (the DBC's bit
 // names). Windows: `from` and `until` are "start", "end", "fault_start", "fault_end" (of the fault
-// numbered `fault`, 1-based; default 1), plus `after_s` / `until_after_s` offsets.
+// numbered `fault`, 1-based; default 1), "recovery" (the first ECU period in Run at or after that
+// fault's end), plus `after_s` / `until_after_s` offsets.
 #pragma once
 
 #include <cstdint>
@@ -47,7 +48,7 @@ struct Expectation {
     kFinite,
     kComplete
   };
-  enum class Ref : std::uint8_t { kStart, kEnd, kFaultStart, kFaultEnd };
+  enum class Ref : std::uint8_t { kStart, kEnd, kFaultStart, kFaultEnd, kRecovery };
   enum class Op : std::uint8_t { kNone, kEquals, kNotEquals, kAbove, kBelow };
   std::string name;
   Check check = Check::kHolds;
