@@ -158,6 +158,17 @@ TEST(CanCodec, SignedDraftAndOffsetTorque) {
   db::HitchSensors hb;
   ASSERT_TRUE(db::decode(data, hb).ok());
   EXPECT_DOUBLE_EQ(hb.draft_force_N, -1234.0);
+  // The pins measure to +-40 kN (config/profiles: full_scale_N): a large draft is carried as it
+  // is, neither saturated by the encoder nor out of range at the receiver (2 N per bit).
+  for (const double draft : {38000.0, -38000.0, 40000.0, -40000.0}) {
+    h.draft_force_N = draft;
+    const auto enc = db::encode(h, data);
+    EXPECT_TRUE(enc.ok()) << draft;
+    EXPECT_EQ(enc.saturated_signals, 0U) << draft;
+    const auto dec = db::decode(data, hb);
+    EXPECT_EQ(dec.out_of_range_signals, 0U) << draft;
+    EXPECT_DOUBLE_EQ(hb.draft_force_N, draft);
+  }
   db::EngineStatus e;
   e.actual_torque_pct = 39.875;   // 0.125 %/bit, offset -125 %: raw 1319
   e.engine_speed_rpm = 2271.875;  // 0.125 rpm/bit: raw 18175
@@ -256,7 +267,7 @@ TEST(CanCodec, SaturatesOutOfRangeValuesAndFlagsThem) {
   r = db::encode(a, data);
   EXPECT_EQ(r.saturated_signals, db::HitchSensors::kCylinderPressureMask | db::HitchSensors::kDraftForceMask);
   EXPECT_EQ(data[2] | (data[3] << 8), 40000);
-  EXPECT_EQ(data[4] | (data[5] << 8), 0x8000);  // -32768
+  EXPECT_EQ(data[4] | (data[5] << 8), 0x8000);  // raw -32768: -65536 N
 }
 
 TEST(CanCodec, DecodeFlagsRawValuesOutsideTheDbcRange) {
@@ -267,7 +278,7 @@ TEST(CanCodec, DecodeFlagsRawValuesOutsideTheDbcRange) {
   EXPECT_EQ(r.out_of_range_signals, db::HitchSensors::kHitchPositionMask | db::HitchSensors::kCylinderPressureMask);
   EXPECT_NEAR(m.hitch_position_m, 0.65535, 1e-12);  // stored as received, flagged
   EXPECT_NEAR(m.cylinder_pressure_Pa, 40001e3, 1e-3);
-  EXPECT_NEAR(m.draft_force_N, 10000.0, 1e-12);
+  EXPECT_NEAR(m.draft_force_N, 20000.0, 1e-12);  // raw 10000 at 2 N per bit
 
   std::uint8_t status[8] = {0x74, 0, 0, 0, 0, 0, 0, 0};  // controller 4, state 7: not in tables
   db::EcuStatus s;

@@ -176,7 +176,7 @@ want = {"SpeedSensors": [("GroundSpeed", lambda r: float(r["ground_speed_mps"]),
                          ("WheelSpeed", lambda r: float(r["theoretical_speed_mps"]) / radius, 1e-4)],
         "HitchSensors": [("HitchPosition", lambda r: float(r["stroke_m"]), 1e-5),
                          ("CylinderPressure", lambda r: float(r["pressure_Pa"]), 1e3),
-                         ("DraftForce", lambda r: float(r["draft_N"]), 1.0)],
+                         ("DraftForce", lambda r: float(r["draft_N"]), 2.0)],
         "EngineStatus": [("EngineSpeed", lambda r: float(r["engine_speed_rad_s"]) * 30 / 3.141592653589793, 0.125)]}
 # Frames are matched to samples by their alive counter (+1 per period, mod 16), so a frame that
 # candump missed does not shift the rest.
