@@ -2,6 +2,7 @@
 # Installs what the project needs on Debian 12 (idempotent, no questions), then configures and
 # builds. Sourced by scripts/main.sh and scripts/test.sh; also runnable alone.
 #   BUILD_DIR   build folder (default: build)     HIL_WERROR  ON in CI (default: ON if CI=true)
+# `scripts/setup.sh --venv` makes only the Python venv (for a build folder configured by hand).
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -38,8 +39,10 @@ install_apt_packages() {
   apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
 }
 
-# Python tooling that Debian does not package (cantools, the independent DBC check) lives in a
-# virtual environment inside the build folder. Plots use Debian's python3-matplotlib.
+# Python tooling that Debian does not package lives in a virtual environment inside the build
+# folder: cantools (the independent DBC check, the CAN signals of `hil export`) and Foxglove's
+# mcap (`hil export --mcap`: Debian has no MCAP library, C++ or Python). Plots use Debian's
+# python3-matplotlib.
 setup_venv() {
   local venv="$BUILD_DIR/venv"
   if [ ! -x "$venv/bin/python" ]; then
@@ -49,6 +52,10 @@ setup_venv() {
   if ! "$venv/bin/python" -c 'import cantools' 2>/dev/null; then
     log "installing cantools into $venv"
     "$venv/bin/pip" install -q --disable-pip-version-check cantools || log "cantools could not be installed: the DBC cross-check will be skipped"
+  fi
+  if ! "$venv/bin/python" -c 'import mcap' 2>/dev/null; then
+    log "installing mcap into $venv"
+    "$venv/bin/pip" install -q --disable-pip-version-check mcap || log "mcap could not be installed: hil export --mcap will not work"
   fi
 }
 
@@ -61,6 +68,11 @@ configure_and_build() {
   cmake --build "$BUILD_DIR" -j "$(nproc)"
 }
 
+if [ "${BASH_SOURCE[0]}" = "$0" ] && [ "${1:-}" = --venv ]; then
+  mkdir -p "$BUILD_DIR"
+  setup_venv
+  exit 0
+fi
 install_apt_packages
 mkdir -p "$BUILD_DIR"
 setup_venv
