@@ -30,6 +30,12 @@ find_package(msgpack CONFIG REQUIRED)
 # Absolute path of the source tree, so that programs and tests find config/ wherever they run.
 set(HIL_SOURCE_DIR "${CMAKE_CURRENT_SOURCE_DIR}")
 
+# The Python of the build folder's venv (scripts/setup.sh makes it): cantools and mcap, which
+# Debian does not package. `hil export` runs its MCAP writer with it; bridge_codec_vs_cantools
+# checks the CAN codec with it. Nothing is downloaded by the build.
+set(HIL_CANTOOLS_PYTHON "${CMAKE_BINARY_DIR}/venv/bin/python" CACHE FILEPATH
+    "Python of the build's venv (scripts/setup.sh: cantools, mcap)")
+
 # Layers, each using only those above it in this list (docs/architecture.md).
 add_subdirectory(runtime)
 add_subdirectory(sdk)

@@ -52,6 +52,20 @@ add_custom_command(
   COMMENT "lcm-gen: telemetry message types"
   VERBATIM)
 add_custom_target(hil_lcm_types DEPENDS ${hil_lcm_headers})
+# The same types in Python (decoders with the fingerprint check, standard library only), for
+# `hil export`'s MCAP writer (tools/export/to_mcap.py).
+set(HIL_LCM_PYTHON_DIR "${HIL_LCM_GEN_DIR}/python" CACHE INTERNAL "lcm-gen's Python telemetry types")
+set(hil_lcm_python "")
+foreach(t IN LISTS HIL_LCM_TYPES)
+  list(APPEND hil_lcm_python "${HIL_LCM_PYTHON_DIR}/hil_lcm/${t}.py")
+endforeach()
+add_custom_command(
+  OUTPUT ${hil_lcm_python}
+  COMMAND ${LCM_GEN} --python --ppath "${HIL_LCM_PYTHON_DIR}" ${hil_lcm_sources}
+  DEPENDS ${hil_lcm_sources}
+  COMMENT "lcm-gen: telemetry message types (Python)"
+  VERBATIM)
+add_custom_target(hil_lcm_python_types DEPENDS ${hil_lcm_python})
 
 add_library(hil_telemetry STATIC src/telemetry.cpp src/records.cpp src/run_record.cpp ${hil_lcm_headers})
 add_dependencies(hil_telemetry hil_lcm_types)

@@ -39,8 +39,7 @@ set_tests_properties(bridge_gen_codec_py PROPERTIES LABELS unit)
 # ${CMAKE_BINARY_DIR}/venv (made by the setup script: python3 -m venv build/venv &&
 # build/venv/bin/pip install cantools); the script re-runs itself with that interpreter and
 # exits 77 (skip) with the reason when it or cantools is missing. Nothing is downloaded here.
-set(HIL_CANTOOLS_PYTHON "${CMAKE_BINARY_DIR}/venv/bin/python" CACHE FILEPATH
-    "Python of the venv that has cantools (for bridge_codec_vs_cantools)")
+# (HIL_CANTOOLS_PYTHON: the top-level CMakeLists.txt.)
 add_executable(can_codec_samples codec_samples_main.cpp)
 target_link_libraries(can_codec_samples PRIVATE hil_can_codec hil_warnings)
 add_test(NAME bridge_codec_vs_cantools

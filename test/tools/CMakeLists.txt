@@ -133,3 +133,11 @@ add_test(NAME score_command
   COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_score.py $<TARGET_FILE:hil> ${HIL_SOURCE_DIR}
           ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/score_work)
 set_tests_properties(score_command PROPERTIES LABELS integration TIMEOUT 600 RUN_SERIAL TRUE)
+
+# hil export --mcap: a hil test offline folder (a space and quotes in its path) exported and read
+# back with Foxglove's reader; a truncated log; no mcap module. Run by the build venv's Python
+# (scripts/setup.sh installs mcap there).
+add_test(NAME export_mcap
+  COMMAND ${HIL_CANTOOLS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_export_mcap.py $<TARGET_FILE:hil> ${HIL_SOURCE_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/export_mcap)
+set_tests_properties(export_mcap PROPERTIES LABELS integration TIMEOUT 300)

@@ -65,5 +65,6 @@ void add_merge_command(CLI::App& app);
 void add_set_get_commands(CLI::App& app);
 void add_console_command(CLI::App& app);
 void add_score_command(CLI::App& app);
+void add_export_command(CLI::App& app);
 
 }  // namespace hil::cli

@@ -55,6 +55,7 @@ int main(int argc, char** argv) {
     hil::cli::add_run_command(app);
     hil::cli::add_can_commands(app);
     hil::cli::add_report_command(app);
+    hil::cli::add_export_command(app);
     hil::cli::add_bench_command(app);
     hil::cli::add_test_command(app);
     hil::cli::add_soak_command(app);
