@@ -132,19 +132,24 @@ int main(int argc, char** argv) {
                    "initial controller: smc | fuzzy-pid | pid | plugin:PATH[#NAME] (a controller library, loaded "
                    "into slot 3)")
         ->capture_default_str();
-    app.add_option("--target", o.target, "initial target slip")->capture_default_str();
+    app.add_option("--target", o.target, "initial target slip")
+        ->check(hil::runtime::float_range(0.0, 0.9))  // as HostCommand's TargetSlip and the parameter target_slip
+        ->capture_default_str();
     app.add_flag("--disabled", o.disabled,
                  "start with slip control disabled (valve neutral) until a HostCommand enables it");
-    app.add_option("--max-run", o.max_run_s, "stop after this many seconds of wall time (0: until SIGTERM)");
+    app.add_option("--max-run", o.max_run_s, "stop after this many seconds of wall time (0: until SIGTERM)")
+        ->check(hil::runtime::float_range(0.0, hil::runtime::kMaxSeconds));
     app.add_option("--record-seconds", o.record_s,
                    "room in the --record file for this much run time [s] (items beyond it are counted, the record "
                    "then reports itself incomplete)")
         ->capture_default_str()
-        ->check(CLI::Range(1.0, 1e6));
+        ->check(hil::runtime::float_range(1.0, 1e6));
     app.add_option("--ready-file", o.ready_file, "write this file once the bus is open (for orchestration)");
     app.add_option("--kill-at", o.kill_at_s,
                    "lockstep: die by SIGKILL at this bench time [s], before answering its period (a process fault "
-                   "at exactly its period; hil run passes it)");
+                   "at exactly its period; hil run passes it; -1: never)")
+        ->check(hil::runtime::float_range_or(0.0, hil::runtime::kMaxSeconds, -1.0))
+        ->capture_default_str();
     if (const auto rc = hil::runtime::parse_command_line(app, argc, argv, "ecud")) return *rc;
     return run(o);
   });

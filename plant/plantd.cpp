@@ -157,10 +157,13 @@ int main(int argc, char** argv) {
     app.add_option("--profile", o.profile, "bench profile: ideal | bench | a profile file (config/profiles/)")
         ->capture_default_str();
     app.add_option("--seed", o.seed, "the run's seed (sensor noise, field, plant perturbation)")->capture_default_str();
-    app.add_option("--duration", o.duration_s, "simulated time [s] (default: the scenario's)");
+    app.add_option("--duration", o.duration_s, "simulated time [s] (0: the scenario's)")
+        ->check(hil::runtime::float_range_or(1e-3, 1e6, 0.0));  // a scenario's duration_s
     app.add_option("--control-period", o.control_period_s,
-                   "expected control period [s]; refused unless it equals the ECU config's");
+                   "expected control period [s]; refused unless it equals the ECU config's")
+        ->check(hil::runtime::float_range(1e-3, 0.1));  // ecu.toml's [control] period_s
     app.add_option("--lockstep-timeout", o.lockstep_timeout_s, "wall time to wait for the ECU per period [s]")
+        ->check(hil::runtime::float_range(1e-3, 3600.0))
         ->capture_default_str();
     app.add_option("--controller", o.controller,
                    "controller the host commands select: smc | fuzzy-pid | pid | plugin:... (the ECU's plugin, slot 3)")

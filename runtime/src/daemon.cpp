@@ -1,5 +1,7 @@
 #include "hil/runtime/daemon.hpp"
 
+#include <sched.h>
+
 #include <cstdio>
 
 #include "hil/runtime/toml_reader.hpp"
@@ -12,7 +14,9 @@ void add_daemon_options(CLI::App& app, DaemonOptions& o, const char* lockstep_he
   app.add_option("--overrun-policy", o.overrun, "real time: abort | log | tolerate:N")->capture_default_str();
   app.add_flag("--mlockall", o.mlock, "lock memory");
   app.add_option("--rt-priority", o.priority, "SCHED_FIFO priority (0: normal scheduler)")->check(CLI::Range(0, 99));
-  app.add_option("--cpu", o.cpu, "pin to this CPU");
+  app.add_option("--cpu", o.cpu, "pin to this CPU (-1: not pinned)")
+      ->check(CLI::Range(-1, CPU_SETSIZE - 1))
+      ->capture_default_str();
   app.add_option("--summary-json", o.summary, "write counters and timing here at exit");
   app.add_option("--lcm-url", o.lcm_url, "LCM URL of the telemetry")->capture_default_str();
   app.add_flag("!--no-telemetry", o.telemetry, "do not publish LCM telemetry");

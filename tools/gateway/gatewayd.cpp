@@ -203,8 +203,10 @@ int main(int argc, char** argv) {
     app.add_option("--control-socket", o.control_socket,
                    "Unix datagram socket for live faults during the run (hil fault); removed at exit");
     app.add_flag("--lockstep", o.lockstep, "bench time from the plant's LockstepSync frames (else the wall clock)");
-    app.add_option("--max-run", o.max_run_s, "stop after this many seconds of wall time (0: until SIGTERM)");
-    app.add_option("--idle-stop", o.idle_stop_s, "stop after this long without a frame, once frames came (0: never)");
+    app.add_option("--max-run", o.max_run_s, "stop after this many seconds of wall time (0: until SIGTERM)")
+        ->check(hil::runtime::float_range(0.0, hil::runtime::kMaxSeconds));
+    app.add_option("--idle-stop", o.idle_stop_s, "stop after this long without a frame, once frames came (0: never)")
+        ->check(hil::runtime::float_range(0.0, hil::runtime::kMaxSeconds));
     app.add_option("--summary-json", o.summary, "write the counters here at exit");
     app.add_option("--ready-file", o.ready_file, "write this file once both buses are open");
     if (const auto rc = hil::runtime::parse_command_line(app, argc, argv, "hil-gatewayd")) return *rc;

@@ -21,6 +21,7 @@
 
 #include "commands.hpp"
 #include "hil/runtime/alloc_counter.hpp"
+#include "hil/runtime/cli.hpp"
 #include "hil/runtime/clock.hpp"
 #include "hil/runtime/json.hpp"
 #include "hil/runtime/process.hpp"
@@ -116,7 +117,7 @@ void add_bench_command(CLI::App& app) {
   cmd->add_option("--python", o->python, "Python with SciPy for the baselines")->capture_default_str();
   cmd->add_flag("--no-python", o->no_python, "skip the Python baselines");
   cmd->add_option("--rt-seconds", o->rt_seconds, "length of the real-time run [s] (0: skip it)")
-      ->check(CLI::Range(0.0, 3600.0))
+      ->check(runtime::float_range(0.0, 3600.0))
       ->capture_default_str();
   cmd->add_option("--rt-priority", o->rt_priority, "SCHED_FIFO priority of the real-time threads (0: normal)")
       ->check(CLI::Range(0, 99));

@@ -18,6 +18,7 @@
 #include "hil/bridge/candump.hpp"
 #include "hil/bridge/frame_codec.hpp"
 #include "hil/bridge/open_bus.hpp"
+#include "hil/runtime/cli.hpp"
 #include "hil/runtime/output.hpp"
 #include "hil/runtime/stop.hpp"
 #include "hil/runtime/toml_reader.hpp"
@@ -118,7 +119,8 @@ void add_can_commands(CLI::App& app) {
   log->add_option("--can", l->can, bridge::kBusSpecHelp)->required();
   log->add_option("--dir", l->dir, "folder of the log")->capture_default_str();
   log->add_option("--name", l->name, "interface name written on each line (default: the bus's name)");
-  log->add_option("--duration", l->duration_s, "stop after this many seconds (0: at SIGINT/SIGTERM)");
+  log->add_option("--duration", l->duration_s, "stop after this many seconds (0: at SIGINT/SIGTERM)")
+      ->check(runtime::float_range(0.0, runtime::kMaxSeconds));
   log->add_option("--rcvbuf", l->rcvbuf, "socket receive buffer [bytes] (as candump -r; capped by net.core.rmem_max)")
       ->check(CLI::Range(0, 1 << 30))
       ->capture_default_str();

@@ -16,6 +16,7 @@
 #include "hil/bridge/open_bus.hpp"
 #include "hil/bridge/telemetry.hpp"
 #include "hil/console/console.hpp"
+#include "hil/runtime/cli.hpp"
 #include "hil/runtime/process.hpp"
 #include "hil/runtime/stop.hpp"
 #include "hil/runtime/toml_reader.hpp"
@@ -39,7 +40,9 @@ void add_console_command(CLI::App& app) {
                   "the ECU's own bus behind the fault gateway (ParamSet goes there; live faults need it)");
   cmd->add_option("--lcm-url", o->lcm_url, "the bench's telemetry")->capture_default_str();
   cmd->add_option("--replay", o->replay, "replay a run folder or LCM log instead of attaching to a bench");
-  cmd->add_option("--speed", o->speed, "replay speed (simulated seconds per second)")->capture_default_str();
+  cmd->add_option("--speed", o->speed, "replay speed (simulated seconds per second)")
+      ->check(runtime::float_range(0.0, 1000.0, true))
+      ->capture_default_str();
   cmd->add_option("--run", o->run, "the folder of a hil run --ecu-can already going on (for live faults)");
   cmd->add_option("--scenarios", o->scenarios, "the scenarios offered to start a run")->capture_default_str();
   cmd->add_option("--faults", o->faults, "the fault catalogue offered")->capture_default_str();
@@ -48,7 +51,7 @@ void add_console_command(CLI::App& app) {
                   "a controller library the bench runs or may run (plugin:PATH[#NAME]): offered for runs, its "
                   "parameters in the table");
   cmd->add_option("--param-timeout", o->param_timeout_s, "seconds to wait for the ECU's ParamAck")
-      ->check(CLI::Range(0.01, 60.0))
+      ->check(runtime::float_range(0.01, 60.0))
       ->capture_default_str();
   cmd->callback([o] {
     o->hil = runtime::self_executable();

@@ -16,6 +16,7 @@
 
 #include "commands.hpp"
 #include "hil/console/live_fault.hpp"
+#include "hil/runtime/cli.hpp"
 
 namespace hil::cli {
 
@@ -30,7 +31,9 @@ void add_fault_command(CLI::App& app) {
   cmd->add_option("run", o->run, "the run folder of a running hil run --ecu-can")->required();
   cmd->add_option("keys", o->keys, "the fault's keys, as in a [[faults]] table: kind=stop frame=SpeedSensors ...")
       ->required();
-  cmd->add_option("--timeout", o->timeout_s, "how long to wait for the gateway's answer [s]")->capture_default_str();
+  cmd->add_option("--timeout", o->timeout_s, "how long to wait for the gateway's answer [s]")
+      ->check(runtime::float_range(0.01, 60.0))
+      ->capture_default_str();
   cmd->callback([o] {
     const auto a = console::send_live_fault(o->run, console::fault_table(o->keys), o->timeout_s);
     std::fprintf(a.code == 0 || a.code == 2 ? stdout : stderr, "%s%s\n",

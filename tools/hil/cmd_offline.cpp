@@ -6,6 +6,7 @@
 
 #include "commands.hpp"
 #include "hil/bridge/records.hpp"
+#include "hil/runtime/cli.hpp"
 #include "hil/tools/offline.hpp"
 #include "hil/tools/report.hpp"
 
@@ -32,7 +33,9 @@ void add_offline_command(CLI::App& app) {
   cmd->add_option("--lcm-url", o->lcm_url,
                   "or publish it on this LCM URL (e.g. " + std::string(bridge::kDefaultLcmUrl) + ")")
       ->excludes("--lcm-log");
-  cmd->add_option("--publish-rate", o->publish_rate, "messages per second when publishing (paced for loggers)")
+  cmd->add_option("--publish-rate", o->publish_rate,
+                  "messages per second when publishing (paced for loggers; 0: as fast as they come)")
+      ->check(runtime::float_range_or(1.0, 1e6, 0.0))
       ->capture_default_str();
   cmd->add_flag("--json", o->json, "print the metrics as JSON");
   add_bench_options(cmd, o->bench);

@@ -13,6 +13,7 @@
 #include <CLI/CLI.hpp>
 
 #include "commands.hpp"
+#include "hil/runtime/cli.hpp"
 #include "hil/tools/batch.hpp"
 
 namespace hil::cli {
@@ -34,7 +35,8 @@ void add_paper_command(CLI::App& app) {
   cmd->add_option("--config", o->plant, "plant parameter file")->capture_default_str();
   cmd->add_option("--out", o->out, "results folder (also the batch folder: the same folder resumes)")
       ->capture_default_str();
-  cmd->add_option("--duration", o->duration_s, "override every scenario's duration [s]");
+  cmd->add_option("--duration", o->duration_s, "override every scenario's duration [s] (0: each its own)")
+      ->check(runtime::float_range(0.0, 1e5));  // a batch file's duration_s
   cmd->add_option("--seeds", o->seeds, "seeds per controller and experiment (--seed, --seed + 1, ...)")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();

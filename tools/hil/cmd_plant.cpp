@@ -8,6 +8,7 @@
 
 #include "commands.hpp"
 #include "hil/bridge/records.hpp"
+#include "hil/runtime/cli.hpp"
 #include "hil/runtime/csv.hpp"
 #include "hil/tools/open_loop.hpp"
 
@@ -85,9 +86,12 @@ void add_plant_command(CLI::App& app) {
   cmd->add_option("--scenario", o->scenario, "scenario file (config/scenarios/*.toml)")->required();
   auto* v = cmd->add_option("--valve-voltage", o->valve_V, "constant valve drive voltage [V] (default: neutral)");
   cmd->add_option("--valve-profile", o->valve_profile, "CSV with columns t_s,valve_V (held between rows)")->excludes(v);
-  cmd->add_option("--duration", o->duration_s, "simulated time [s] (default: the scenario's)");
+  cmd->add_option("--duration", o->duration_s, "simulated time [s] (default: the scenario's)")
+      ->check(runtime::float_range(1e-3, 1e6));  // a scenario's duration_s
   cmd->add_option("--csv", o->csv, "output CSV file")->required();
-  cmd->add_option("--every", o->every_s, "output sample interval [s]")->capture_default_str();
+  cmd->add_option("--every", o->every_s, "output sample interval [s] (below the plant's tick: every tick)")
+      ->check(runtime::float_range(0.0, 1e6, true))
+      ->capture_default_str();
   add_bench_options(cmd, o->bench);
   cmd->callback([o] { throw CommandResult{run_plant(*o)}; });
 }

@@ -32,6 +32,7 @@
 #include "hil/ecu/design.hpp"
 #include "hil/plant/config.hpp"
 #include "hil/plant/scenario.hpp"
+#include "hil/runtime/cli.hpp"
 #include "hil/runtime/json.hpp"
 #include "hil/runtime/output.hpp"
 #include "hil/runtime/process.hpp"
@@ -214,9 +215,11 @@ void add_run_command(CLI::App& app) {
   cmd->add_flag("--lockstep", o->lockstep, "deterministic: the plant advances a period only when the ECU has answered");
   cmd->add_option("--lockstep-timeout", o->lockstep_timeout_s,
                   "lockstep: wall time the plant waits for the ECU's answer per period [s]")
+      ->check(runtime::float_range(1e-3, 3600.0))
       ->capture_default_str();
   cmd->add_flag("--json", o->json, "print the metrics as JSON");
-  cmd->add_option("--duration", o->duration_s, "override the scenario's duration [s]");
+  cmd->add_option("--duration", o->duration_s, "override the scenario's duration [s] (0: the scenario's)")
+      ->check(runtime::float_range_or(1e-3, 1e6, 0.0));  // a scenario's duration_s
   cmd->add_option("--config", o->plant, "plant parameter file")->capture_default_str();
   cmd->add_option("--ecu-config", o->ecu, "control period and controller tuning file")->capture_default_str();
   cmd->add_option("--out", o->out, "run folder (default: runs/<scenario>-<controller>-<time>)");
@@ -231,7 +234,7 @@ void add_run_command(CLI::App& app) {
   cmd->add_flag("!--no-record", o->record, "do not start lcm-logger and candump");
   cmd->add_option("--memory-every", o->memory_every_s,
                   "sample the daemons' resident and locked memory this often into memory.csv [s] (0: never)")
-      ->check(CLI::Range(0.0, 3600.0));
+      ->check(runtime::float_range(0.0, 3600.0));
   add_bench_options(cmd, o->bench);
   cmd->callback([o] {
     // Fail early, before anything starts: a bad input, a period mismatch, no interface.

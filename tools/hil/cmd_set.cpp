@@ -23,6 +23,7 @@
 #include "hil/console/operator_log.hpp"
 #include "hil/console/param_client.hpp"
 #include "hil/ecu/params.hpp"
+#include "hil/runtime/cli.hpp"
 #include "hil/runtime/toml_reader.hpp"
 
 namespace hil::cli {
@@ -66,7 +67,7 @@ void add_bus_options(CLI::App* cmd, ParamOptions& o) {
   cmd->add_option("--controller", o.controller,
                   "the plugin the ECU runs (plugin:PATH[#NAME]): its parameters' names, units and ranges");
   cmd->add_option("--timeout", o.timeout_s, "seconds to wait for the ECU's answer")
-      ->check(CLI::Range(0.01, 60.0))
+      ->check(runtime::float_range(0.01, 60.0))
       ->capture_default_str();
 }
 

@@ -21,6 +21,7 @@
 #include <sys/utsname.h>
 
 #include "commands.hpp"
+#include "hil/runtime/cli.hpp"
 #include "hil/runtime/json.hpp"
 #include "hil/runtime/process.hpp"
 #include "hil/runtime/toml_reader.hpp"
@@ -118,7 +119,7 @@ void add_soak_command(CLI::App& app) {
       ->check(CLI::Range(0, 99));
   cmd->add_flag("!--no-record", o->record, "do not start lcm-logger and candump");
   cmd->add_option("--warmup", o->warmup_fraction, "share of the run before the memory baseline is taken")
-      ->check(CLI::Range(0.0, 0.9))
+      ->check(runtime::float_range(0.0, 0.9))
       ->capture_default_str();
   cmd->add_option("--max-overruns", o->max_overruns, "overruns + skipped ticks of plantd and ecud allowed")
       ->check(CLI::Range(0LL, std::numeric_limits<long long>::max()))

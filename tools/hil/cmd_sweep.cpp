@@ -12,6 +12,7 @@
 
 #include "commands.hpp"
 #include "hil/ecu/controller_abi.hpp"
+#include "hil/runtime/cli.hpp"
 #include "hil/runtime/toml_reader.hpp"
 #include "hil/tools/batch.hpp"
 
@@ -81,7 +82,8 @@ void add_sweep_command(CLI::App& app) {
   cmd->add_option("--seeds", o->seeds, "seeds per point (--seed, --seed + 1, ...): metrics are their means")
       ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
-  cmd->add_option("--duration", o->duration_s, "override every scenario's duration [s]");
+  cmd->add_option("--duration", o->duration_s, "override every scenario's duration [s] (0: each its own)")
+      ->check(runtime::float_range(0.0, 1e5));  // a batch file's duration_s
   cmd->add_option("--out", o->out, "batch folder (default runs/sweep-<date>-<time>); the same folder resumes");
   cmd->add_flag("--json", o->json, "print the summary as JSON (instead of the table)");
   add_batch_exec_options(cmd, o->exec);
