@@ -66,18 +66,25 @@ int encode_event(const EventSample& e, void* buf, int maxlen) noexcept {
   return pos + n;
 }
 
+// (std::get_if, not std::visit: visit may throw bad_variant_access, and these are noexcept.)
 std::size_t payload_bytes(const TelemetryItem& item) noexcept {
-  return std::visit(
-      [](const auto& v) -> std::size_t {
-        using T = std::decay_t<decltype(v)>;
-        if constexpr (std::is_same_v<T, EventSample>) {
-          // hash, utime, t_s, kind, value, string length, text and its NUL
-          return 8 + 8 + 8 + 1 + 8 + 4 + ::strnlen(v.text.data(), kEventTextBytes - 1) + 1;
-        } else {
-          return static_cast<std::size_t>(v.getEncodedSize());
-        }
-      },
-      item);
+  if (const auto* p = std::get_if<hil_lcm::plant_state_t>(&item)) return static_cast<std::size_t>(p->getEncodedSize());
+  if (const auto* e = std::get_if<hil_lcm::ecu_state_t>(&item)) return static_cast<std::size_t>(e->getEncodedSize());
+  if (const auto* r = std::get_if<hil_lcm::rt_stats_t>(&item)) return static_cast<std::size_t>(r->getEncodedSize());
+  if (const auto* v = std::get_if<EventSample>(&item)) {
+    // hash, utime, t_s, kind, value, string length, text and its NUL
+    return 8 + 8 + 8 + 1 + 8 + 4 + ::strnlen(v->text.data(), kEventTextBytes - 1) + 1;
+  }
+  return 0;
+}
+
+// Encodes `item` at `buf`; its entry type and the bytes written (< 0: it did not fit).
+std::pair<std::uint8_t, int> encode_item(const TelemetryItem& item, unsigned char* buf, int maxlen) noexcept {
+  if (const auto* p = std::get_if<hil_lcm::plant_state_t>(&item)) return {kPlant, p->encode(buf, 0, maxlen)};
+  if (const auto* e = std::get_if<hil_lcm::ecu_state_t>(&item)) return {kEcu, e->encode(buf, 0, maxlen)};
+  if (const auto* r = std::get_if<hil_lcm::rt_stats_t>(&item)) return {kRtStats, r->encode(buf, 0, maxlen)};
+  if (const auto* v = std::get_if<EventSample>(&item)) return {kEvent, encode_event(*v, buf, maxlen)};
+  return {0, -1};
 }
 
 std::int64_t clock_ns(clockid_t id) noexcept {
@@ -178,21 +185,7 @@ bool RunRecorder::append(const TelemetryItem& item) noexcept {
     return false;
   }
   unsigned char* e = data_ + used;
-  const int max = static_cast<int>(padded(payload));
-  const auto [type, n] = std::visit(
-      [&](const auto& v) -> std::pair<std::uint8_t, int> {
-        using T = std::decay_t<decltype(v)>;
-        if constexpr (std::is_same_v<T, hil_lcm::plant_state_t>) {
-          return {kPlant, v.encode(e + kEntryHeaderBytes, 0, max)};
-        } else if constexpr (std::is_same_v<T, hil_lcm::ecu_state_t>) {
-          return {kEcu, v.encode(e + kEntryHeaderBytes, 0, max)};
-        } else if constexpr (std::is_same_v<T, hil_lcm::rt_stats_t>) {
-          return {kRtStats, v.encode(e + kEntryHeaderBytes, 0, max)};
-        } else {
-          return {kEvent, encode_event(v, e + kEntryHeaderBytes, max)};
-        }
-      },
-      item);
+  const auto [type, n] = encode_item(item, e + kEntryHeaderBytes, static_cast<int>(padded(payload)));
   if (n < 0 || static_cast<std::size_t>(n) != payload) {
     header_->overflowed.fetch_add(1, std::memory_order_relaxed);  // cannot happen: counted, not hidden
     return false;

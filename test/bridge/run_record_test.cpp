@@ -29,7 +29,7 @@ fs::path tmp(const std::string& name) {
 hil_lcm::plant_state_t plant(std::int64_t k) {
   hil_lcm::plant_state_t p{};
   p.tick = k * 10;
-  p.utime = k * 10'000;
+  p.utime = k * std::int64_t{10'000};
   p.t_s = static_cast<double>(k) * 0.01;
   p.slip = 0.2 + 1e-3 * static_cast<double>(k);
   return p;
@@ -43,7 +43,7 @@ TEST(RunRecord, EveryItemComesBackInOrder) {
     for (int k = 0; k < 1000; ++k) {
       ASSERT_TRUE(r.append(plant(k)));
       hil_lcm::rt_stats_t st{};
-      st.utime = k * 10'000;
+      st.utime = k * std::int64_t{10'000};
       st.ticks = k;
       ASSERT_TRUE(r.append(st));
     }
@@ -59,10 +59,10 @@ TEST(RunRecord, EveryItemComesBackInOrder) {
   EXPECT_EQ(start.kind, std::int8_t{hil_lcm::run_event_t::RUN_START});
   EXPECT_EQ(start.text, "soil/smc");
   for (int k = 0; k < 1000; ++k) {
-    const auto& p = std::get<hil_lcm::plant_state_t>(f.entries[static_cast<std::size_t>(1 + 2 * k)]);
+    const auto& p = std::get<hil_lcm::plant_state_t>(f.entries[1 + 2 * static_cast<std::size_t>(k)]);
     EXPECT_EQ(p.tick, k * 10);
     EXPECT_EQ(p.slip, plant(k).slip);  // bit for bit
-    EXPECT_EQ(std::get<hil_lcm::rt_stats_t>(f.entries[static_cast<std::size_t>(2 + 2 * k)]).ticks, k);
+    EXPECT_EQ(std::get<hil_lcm::rt_stats_t>(f.entries[2 + 2 * static_cast<std::size_t>(k)]).ticks, k);
   }
   EXPECT_EQ(std::get<hil_lcm::run_event_t>(f.entries.back()).kind, std::int8_t{hil_lcm::run_event_t::RUN_END});
   fs::remove(path);
