@@ -26,6 +26,7 @@ add_library(hil_plant STATIC
   src/assembly.cpp
   src/io.cpp
   src/io_faults.cpp
+  src/live_faults.cpp
   src/record.cpp
   src/node.cpp
   src/executive.cpp)

@@ -1,9 +1,17 @@
 // plantd: the DS1007 stand-in. Integrates the tractor-hitch model on a fixed tick and exchanges
 // frames with the ECU over SocketCAN. Thin: the period is the plant executive's
 // (plant/executive.hpp), the pacing real time (absolute deadlines) or lockstep.
+// --control-socket PATH: live I/O faults during the run (`hil fault`, routed by `hil run`): each
+// datagram the TOML of [[faults]] tables (start_s counted from now), read by the scenario's fault
+// reader in a thread of its own, handed to the executive (plant/live_faults.hpp), which applies
+// it from its next tick; the answer datagram says "ok: <fault> from <t> s to <t> s (bench time)"
+// or "error: <why>".
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <optional>
+#include <thread>
 
 #include <CLI/CLI.hpp>
 
@@ -15,6 +23,7 @@
 #include "hil/plant/executive.hpp"
 #include "hil/plant/profile.hpp"
 #include "hil/runtime/cli.hpp"
+#include "hil/runtime/control_socket.hpp"
 #include "hil/runtime/daemon.hpp"
 #include "hil/runtime/json.hpp"
 #include "hil/runtime/stop.hpp"
@@ -22,7 +31,7 @@
 namespace {
 
 struct Options : hil::runtime::DaemonOptions {
-  std::string plant, ecu, scenario, csv, controller = "smc", profile = "bench";
+  std::string plant, ecu, scenario, csv, controller = "smc", profile = "bench", control_socket;
   std::uint64_t seed = 1;
   double duration_s = 0.0, lockstep_timeout_s = 2.0;
   std::optional<double> control_period_s;
@@ -40,6 +49,65 @@ double control_period(const Options& o, double tick_s) {
   (void)hil::plant::ticks_per_period(ecu_period, tick_s);  // a whole number of ticks, or a ConfigError
   return ecu_period;
 }
+
+// Live I/O faults (see the header): the socket read here, never in the real-time loop.
+class LiveIoFaults {
+ public:
+  // How long the executive may take to take a fault: a tick is a millisecond; more is a stall.
+  static constexpr std::chrono::milliseconds kTakeTimeout{500};
+
+  LiveIoFaults(const std::string& path, hil::plant::LiveFaultSlot& slot)
+      : socket_(path), slot_(slot), thread_([this] { serve(); }) {}
+  ~LiveIoFaults() {
+    stop_.store(true);
+    thread_.join();
+  }
+  LiveIoFaults(const LiveIoFaults&) = delete;
+  LiveIoFaults& operator=(const LiveIoFaults&) = delete;
+
+ private:
+  void serve() {
+    while (!stop_.load()) {
+      const auto r = socket_.receive(100);
+      if (!r) continue;
+      const std::string answer = take(r->text);
+      std::fprintf(stderr, "plantd: %s\n", answer.c_str());
+      socket_.answer(*r, answer);
+    }
+  }
+  std::string take(const std::string& text) {
+    using namespace hil;
+    std::string taken;
+    try {
+      auto faults = bridge::read_live_faults(text);
+      for (const auto& f : faults) {
+        if (f.layer() != bridge::FaultLayer::kIo) {
+          throw runtime::ConfigError("live fault: " + f.label +
+                                     ": plantd applies I/O faults only (bus faults: the fault gateway; process "
+                                     "faults: hil run)");
+        }
+      }
+      for (auto f : faults) {
+        f.label = bridge::live_label(f.label, " io", added_ + 1);
+        const auto o = slot_.offer(f, kTakeTimeout);
+        if (!o.accepted) {
+          return "error: " + f.label + ": " + o.reason + (taken.empty() ? "" : " (taken before it: " + taken + ")");
+        }
+        ++added_;
+        taken += (taken.empty() ? "" : "\n") + bridge::live_answer(f.label, o.start_ns, o.end_ns);
+      }
+    } catch (const std::exception& e) {
+      return std::string("error: ") + e.what() + (taken.empty() ? "" : " (taken before it: " + taken + ")");
+    }
+    return taken;
+  }
+
+  hil::runtime::ControlSocket socket_;
+  hil::plant::LiveFaultSlot& slot_;
+  std::atomic<bool> stop_{false};
+  int added_ = 0;
+  std::thread thread_;  // last: starts once the rest is there
+};
 
 int run(const Options& o) {
   using namespace hil;
@@ -67,6 +135,13 @@ int run(const Options& o) {
       (static_cast<std::size_t>(es.periods) + 2) * bridge::record_bytes_per_period() + (edges + 16) * 256;
   bridge::DaemonTelemetry telemetry(o.telemetry, o.lcm_url, "plantd", o.record, record_bytes);
   plant::PlantExecutive exec(assembly, bus, plant::PlantNodeSettings{}, es, telemetry.publisher());
+  // The live faults' thread before the real-time set-up: it keeps the normal scheduling.
+  plant::LiveFaultSlot live_slot;
+  std::optional<LiveIoFaults> live;
+  if (!o.control_socket.empty()) {
+    live.emplace(o.control_socket, live_slot);
+    exec.take_live_faults(&live_slot);
+  }
   runtime::apply_realtime_setup(o.realtime(), "plantd", stderr);
   runtime::install_stop_handlers();
   const double tick_ms = cfg.integrator.tick_s * 1e3;
@@ -167,6 +242,8 @@ int main(int argc, char** argv) {
         ->capture_default_str();
     app.add_flag("!--no-host", o.drive_target, "do not send HostCommand (target from cansend or another host)");
     app.add_option("--csv", o.csv, "write the control-period series here at exit");
+    app.add_option("--control-socket", o.control_socket,
+                   "Unix datagram socket for live I/O faults during the run (hil fault via hil run); removed at exit");
     if (const auto rc = hil::runtime::parse_command_line(app, argc, argv, "plantd")) return *rc;
     return run(o);
   });

@@ -7,6 +7,7 @@ find_package(nlohmann_json 3.10 REQUIRED)
 add_library(hil_runtime STATIC
   src/cli.cpp
   src/clock.cpp
+  src/control_socket.cpp
   src/csv.cpp
   src/daemon.cpp
   src/json.cpp

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <optional>
 #include <span>
@@ -280,6 +281,32 @@ std::vector<FaultSpec> read_faults(TomlReader& root, double duration_s) {
     out.push_back(f);
   }
   return out;
+}
+
+std::vector<FaultSpec> read_live_faults(std::string_view toml) {
+  auto root = TomlReader::parse(toml, "live fault");
+  auto faults = read_faults(root, 1e9);
+  root.finish();
+  if (faults.empty()) throw ConfigError("live fault: no [[faults]] table");
+  return faults;
+}
+
+std::string live_label(const std::string& label, const char* who, int n) {
+  const auto colon = label.find(": ");
+  return "live" + std::string(who) + " " + std::to_string(n) + ": " +
+         (colon == std::string::npos ? label : label.substr(colon + 2));
+}
+
+std::string live_answer(const std::string& label, std::int64_t start_ns, std::int64_t end_ns) {
+  char line[256];
+  if (end_ns != kForever) {
+    std::snprintf(line, sizeof line, "ok: %s from %.3f s to %.3f s (bench time)", label.c_str(),
+                  static_cast<double>(start_ns) * 1e-9, static_cast<double>(end_ns) * 1e-9);
+  } else {
+    std::snprintf(line, sizeof line, "ok: %s from %.3f s to the end (bench time)", label.c_str(),
+                  static_cast<double>(start_ns) * 1e-9);
+  }
+  return line;
 }
 
 std::vector<FaultSpec> faults_of(const std::vector<FaultSpec>& all, FaultLayer layer) {

@@ -80,6 +80,25 @@ bool PlantExecutive::await_answer(const PlantPacing& pacing, std::uint8_t echo, 
   return answered;  // unanswered: the command timeout takes over
 }
 
+void PlantExecutive::take_live_fault(std::int64_t now_ns) noexcept {
+  bridge::FaultSpec* f = live_->take();
+  if (f == nullptr) return;
+  // Relative times (start_s from now) onto the executive's clock, as the gateway does.
+  const std::int64_t length = f->end_ns == bridge::kForever ? -1 : f->end_ns - f->start_ns;
+  f->start_ns += now_ns;
+  if (length >= 0) f->end_ns = f->start_ns + length;
+  if (!io_faults_.add(*f)) {
+    live_->done("plantd holds no more live I/O faults in this run (its room is used up)");
+    return;
+  }
+  if (telemetry_ != nullptr) {
+    (void)telemetry_->offer(
+        bridge::EventSample::make(static_cast<double>(f->start_ns) * 1e-9, hil_lcm::run_event_t::FAULT,
+                                  length >= 0 ? static_cast<double>(length) * 1e-9 : NAN, live_->label()));
+  }
+  live_->done(nullptr);
+}
+
 PlantRun PlantExecutive::run(const PlantPacing& pacing) {
   PlantIntegrator& integ = plant_.integrator();
   const std::int64_t P = settings_.ticks_per_period;
@@ -110,6 +129,7 @@ PlantRun PlantExecutive::run(const PlantPacing& pacing) {
     (void)telemetry_->offer(bridge::run_start_event(plant_.scenario().name, settings_.controller_name));
   }
   // Configure time ends here: from now on nothing allocates (the series is reserved).
+  if (live_ != nullptr) live_->set_open(true);
 
   WorkCounters last_work = integ.total_work();
   std::int64_t next_period_tick = integ.tick() - integ.tick() % P;
@@ -132,6 +152,7 @@ PlantRun PlantExecutive::run(const PlantPacing& pacing) {
         }
       }
     }
+    if (live_ != nullptr) take_live_fault(integ.tick() * tick_ns);  // at a tick boundary
     sensors_.advance(integ.time_s(), integ.sensed());
     const bool period_start = integ.tick() >= next_period_tick;
     if (period_start) {
@@ -216,6 +237,7 @@ PlantRun PlantExecutive::run(const PlantPacing& pacing) {
       stop = true;
     }
   }
+  if (live_ != nullptr) live_->set_open(false);
   if (telemetry_ != nullptr) {
     (void)telemetry_->offer(bridge::EventSample::make(integ.time_s(), hil_lcm::run_event_t::RUN_END, 0.0, ""));
   }

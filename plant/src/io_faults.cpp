@@ -32,7 +32,8 @@ double& field(MeasuredSignals& m, IoTarget t) noexcept {
 }  // namespace
 
 IoFaults::IoFaults(const std::vector<bridge::FaultSpec>& faults, double tick_s, std::uint64_t run_seed)
-    : tick_s_(tick_s) {
+    : tick_s_(tick_s), run_seed_(run_seed) {
+  faults_.reserve(bridge::faults_of(faults, bridge::FaultLayer::kIo).size() + kLiveCapacity);
   std::uint64_t i = 0;
   for (const auto& f : faults) {
     ++i;
@@ -40,6 +41,17 @@ IoFaults::IoFaults(const std::vector<bridge::FaultSpec>& faults, double tick_s, 
     faults_.push_back({f, std::mt19937_64(derive_seed(run_seed ^ (i * 0x9E3779B97F4A7C15ULL), SeedStream::kFaults))});
     valve_faults_ = valve_faults_ || f.io == IoTarget::kValve;
   }
+}
+
+bool IoFaults::add(const bridge::FaultSpec& fault) noexcept {
+  if (fault.layer() != bridge::FaultLayer::kIo || added_ == kLiveCapacity) return false;
+  ++added_;
+  // Streams of their own: numbered past any scenario's table (read_faults numbers them from 1).
+  const std::uint64_t i = (std::uint64_t{1} << 32) + added_;
+  faults_.push_back(
+      {fault, std::mt19937_64(derive_seed(run_seed_ ^ (i * 0x9E3779B97F4A7C15ULL), SeedStream::kFaults))});
+  valve_faults_ = valve_faults_ || fault.io == IoTarget::kValve;
+  return true;
 }
 
 MeasuredSignals IoFaults::apply_sensors(std::int64_t now_ns, const MeasuredSignals& in) noexcept {

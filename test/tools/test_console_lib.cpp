@@ -56,10 +56,10 @@ TEST(LiveFault, EveryCatalogueCaseOffersItsFirstFaultStartingNow) {
                ConfigError);
 }
 
-TEST(LiveFault, NoGatewayIsAnswerThree) {
+TEST(LiveFault, NoRunIsAnswerThree) {
   const auto a = hil::console::send_live_fault(fs::temp_directory_path() / "no such run", "[[faults]]\n", 0.1);
   EXPECT_EQ(a.code, 3);
-  EXPECT_NE(a.text.find("gateway.control"), std::string::npos);
+  EXPECT_NE(a.text.find("fault.control"), std::string::npos);
 }
 
 TEST(Params, NamesValuesAndRefusals) {

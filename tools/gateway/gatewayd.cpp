@@ -3,30 +3,27 @@
 // through the scenario's bus faults (bridge/faults.hpp): the same BusFaultInjector as the offline
 // run, so a fault case reacts the same offline and in lockstep. `hil run --ecu-can` starts it.
 // Thin: the forwarding loop is bridge::run_gateway, the schedule the scenario loader's.
-// --control-socket PATH: live faults during the run (`hil fault`): each datagram is the TOML of
-// [[faults]] tables (start_s counted from now), read by the scenario's fault reader; the answer
-// datagram says "ok: <fault> from <t> s" or "error: <why>".
+// --control-socket PATH: live bus faults during the run (`hil fault`, routed by `hil run`): each
+// datagram is the TOML of [[faults]] tables (start_s counted from now), read by the scenario's
+// fault reader; the answer datagram says "ok: <fault> from <t> s to <t> s (bench time)" or
+// "error: <why>".
 //
 // Exit codes: 0 stopped (SIGINT/SIGTERM, --max-run, --idle-stop); 1 an error; 2 a configuration error.
 #include <unistd.h>
 
-#include <array>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 #include <optional>
 #include <stdexcept>
 #include <string>
 
 #include <CLI/CLI.hpp>
-#include <sys/socket.h>
-#include <sys/un.h>
 
 #include "hil/bridge/fault_bus.hpp"
 #include "hil/bridge/open_bus.hpp"
 #include "hil/plant/scenario.hpp"
 #include "hil/runtime/cli.hpp"
+#include "hil/runtime/control_socket.hpp"
 #include "hil/runtime/daemon.hpp"
 #include "hil/runtime/json.hpp"
 #include "hil/runtime/output.hpp"
@@ -53,89 +50,46 @@ hil::runtime::Json to_json(const hil::bridge::InjectorCounters& c) {
                             {"queue_full", c.queue_full}};
 }
 
-// Live faults on a Unix datagram socket (see the header).
+// Live bus faults on a Unix datagram socket (see the header), from `hil run`'s router.
 class LiveFaults final : public hil::bridge::GatewayControl {
  public:
-  LiveFaults(const std::string& path, std::uint64_t seed) : path_(path), seed_(seed) {
-    sockaddr_un a{};
-    if (path.size() >= sizeof a.sun_path) {
-      throw hil::runtime::ConfigError("--control-socket " + path + ": longer than a socket path may be");
-    }
-    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    if (fd_ < 0) throw std::runtime_error(std::string("control socket: ") + std::strerror(errno));
-    a.sun_family = AF_UNIX;
-    std::memcpy(a.sun_path, path.c_str(), path.size() + 1);
-    ::unlink(path.c_str());
-    if (::bind(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) {
-      const int e = errno;
-      ::close(fd_);
-      throw std::runtime_error("control socket " + path + ": " + std::strerror(e));
-    }
-  }
-  ~LiveFaults() override {
-    ::close(fd_);
-    ::unlink(path_.c_str());
-  }
-  LiveFaults(const LiveFaults&) = delete;
-  LiveFaults& operator=(const LiveFaults&) = delete;
-  [[nodiscard]] int fd() const noexcept override { return fd_; }
+  LiveFaults(const std::string& path, std::uint64_t seed) : socket_(path), seed_(seed) {}
+  [[nodiscard]] int fd() const noexcept override { return socket_.fd(); }
   [[nodiscard]] int added() const noexcept { return added_; }
 
   void on_readable(hil::bridge::BusFaultInjector& injector, std::int64_t now_ns) noexcept override {
-    std::array<char, 8192> buf{};
-    sockaddr_un from{};
-    socklen_t from_len = sizeof from;
-    const ssize_t n =
-        ::recvfrom(fd_, buf.data(), buf.size() - 1, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from), &from_len);
-    if (n <= 0) return;
     std::string answer;
+    std::optional<hil::runtime::ControlSocket::Request> r;
     try {
-      auto root =
-          hil::runtime::TomlReader::parse(std::string_view(buf.data(), static_cast<std::size_t>(n)), "live fault");
-      auto faults = hil::bridge::read_faults(root, 1e9);
-      root.finish();
-      if (faults.empty()) throw hil::runtime::ConfigError("live fault: no [[faults]] table");
+      r = socket_.receive(0);
+      if (!r) return;
+      auto faults = hil::bridge::read_live_faults(r->text);
       for (const auto& f : faults) {
         if (f.layer() != hil::bridge::FaultLayer::kBus) {
           throw hil::runtime::ConfigError("live fault: " + f.label +
-                                          ": the gateway applies bus faults only (I/O and process faults come from "
-                                          "the scenario's [[faults]])");
+                                          ": the gateway applies bus faults only (hil run sends it I/O faults to "
+                                          "plantd and applies process faults itself)");
         }
       }
       for (auto f : faults) {
-        // "1: stop SpeedSensors" (its table number) -> "live 3: stop SpeedSensors" (the run's count).
-        const auto colon = f.label.find(": ");
-        f.label = "live " + std::to_string(++added_) + ": " +
-                  (colon == std::string::npos ? f.label : f.label.substr(colon + 2));
+        f.label = hil::bridge::live_label(f.label, "", ++added_);
         const std::int64_t length = f.end_ns == hil::bridge::kForever ? -1 : f.end_ns - f.start_ns;
         f.start_ns += now_ns;
         if (length >= 0) f.end_ns = f.start_ns + length;
         injector.add(f, seed_ * std::uint64_t{0x9E3779B97F4A7C15} +
                             static_cast<std::uint64_t>(added_) * std::uint64_t{0x2545F4914F6CDD1D});
-        char line[256];
-        if (length >= 0) {
-          std::snprintf(line, sizeof line, "ok: %s from %.3f s to %.3f s (bench time)", f.label.c_str(),
-                        static_cast<double>(f.start_ns) * 1e-9, static_cast<double>(f.end_ns) * 1e-9);
-        } else {
-          std::snprintf(line, sizeof line, "ok: %s from %.3f s to the end (bench time)", f.label.c_str(),
-                        static_cast<double>(f.start_ns) * 1e-9);
-        }
-        answer += (answer.empty() ? "" : "\n") + std::string(line);
+        answer += (answer.empty() ? "" : "\n") + hil::bridge::live_answer(f.label, f.start_ns, f.end_ns);
       }
     } catch (const std::exception& e) {
       answer = std::string("error: ") + e.what();
     }
     std::fprintf(stderr, "hil-gatewayd: %s\n", answer.c_str());
-    if (from_len > sizeof(sa_family_t)) {
-      (void)::sendto(fd_, answer.data(), answer.size(), MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&from),
-                     from_len);
-    }
+    if (r) socket_.answer(*r, answer);
   }
 
  private:
-  std::string path_;
+  hil::runtime::ControlSocket socket_;
   std::uint64_t seed_;
-  int fd_ = -1;
   int added_ = 0;
 };
 

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -81,11 +82,24 @@ void add_report_command(CLI::App& app) {
       }
       runtime::write_text_file(out / "operator_actions.csv", csv);
     }
+    // The live faults that took effect (hil fault, the console): start on the bench's clock,
+    // duration (NaN, in JSON null: to the end).
+    std::vector<hil_lcm::run_event_t> live_faults;
+    for (const auto& e : log.events) {
+      if (e.kind == hil_lcm::run_event_t::FAULT) live_faults.push_back(e);
+    }
     if (o->json) {
       auto j = json;
       j["operator_actions"] = runtime::Json::array();
       for (const auto& a : actions) {
         j["operator_actions"].push_back(runtime::Json{{"t_s", a.t_s}, {"value", a.value}, {"text", a.text}});
+      }
+      j["live_faults"] = runtime::Json::array();
+      for (const auto& f : live_faults) {
+        j["live_faults"].push_back(
+            runtime::Json{{"t_s", f.t_s},
+                          {"duration_s", std::isfinite(f.value) ? runtime::Json(f.value) : runtime::Json(nullptr)},
+                          {"text", f.text}});
       }
       std::printf("%s\n", j.dump().c_str());
     } else {
@@ -96,6 +110,14 @@ void add_report_command(CLI::App& app) {
           std::printf("  t = %8.3f s  %s\n", a.t_s, a.text.c_str());
         } else {
           std::printf("  t =        ? s  %s\n", a.text.c_str());
+        }
+      }
+      std::printf("Live faults: %s\n", live_faults.empty() ? "none" : std::to_string(live_faults.size()).c_str());
+      for (const auto& f : live_faults) {
+        if (std::isfinite(f.value)) {
+          std::printf("  t = %8.3f s  %s for %.3f s\n", f.t_s, f.text.c_str(), f.value);
+        } else {
+          std::printf("  t = %8.3f s  %s to the end\n", f.t_s, f.text.c_str());
         }
       }
     }

@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <ctime>
@@ -32,6 +33,7 @@
 #include "hil/ecu/design.hpp"
 #include "hil/plant/config.hpp"
 #include "hil/plant/scenario.hpp"
+#include "hil/runtime/control_socket.hpp"
 #include "hil/runtime/json.hpp"
 #include "hil/runtime/output.hpp"
 #include "hil/runtime/process.hpp"
@@ -131,9 +133,10 @@ void write_recording_summary(const tools::RecordingSummary& r, const fs::path& p
                                                {"live_capture", live}});
 }
 
-// The scenario's process faults on the bench's clock, from a listener on the plant's bus: in
-// lockstep the simulated time of the plant's LockstepSync frames, in real time the wall clock
-// since the plant's first frame (its time 0; as the fault gateway counts it).
+// The process faults on the bench's clock, from a listener on the plant's bus: in lockstep the
+// simulated time of the plant's LockstepSync frames, in real time the wall clock since the
+// plant's first frame (its time 0; as the fault gateway counts it). The scenario's, and the live
+// ones (`hil fault`) from the moment they are taken.
 class ProcessFaults {
  public:
   struct Action {
@@ -141,26 +144,17 @@ class ProcessFaults {
     bridge::ProcessTarget target;
     double at_s;
     std::string label;
+    bool live = false;
+    double length_s = NAN;  // live: the fault's duration (NaN: to the end)
   };
-  ProcessFaults(const std::vector<bridge::FaultSpec>& faults, bool lockstep, const std::string& bus) {
+  ProcessFaults(const std::vector<bridge::FaultSpec>& faults, bool lockstep, const std::string& bus)
+      : listener_(bridge::open_can_bus(bus, 4 << 20)), lockstep_(lockstep) {
     for (const auto& f : faults) {
-      if (f.layer() != bridge::FaultLayer::kProcess) continue;
-      pending_.push_back({true, f.process, static_cast<double>(f.start_ns) * 1e-9, f.label});
-      if (f.kind == bridge::FaultKind::kRestart) {
-        pending_.push_back({false, f.process, static_cast<double>(f.end_ns) * 1e-9, f.label});
-      }
+      if (f.layer() == bridge::FaultLayer::kProcess) schedule(f, 0.0, false);
     }
-    std::stable_sort(pending_.begin(), pending_.end(),
-                     [](const Action& a, const Action& b) { return a.at_s < b.at_s; });
-    if (!pending_.empty()) listener_ = bridge::open_can_bus(bus, 4 << 20);
-    lockstep_ = lockstep;
   }
   // Waits up to `poll` and returns the actions now due, in order.
   std::vector<Action> due(std::chrono::milliseconds poll) {
-    if (!listener_) {
-      std::this_thread::sleep_for(poll);
-      return {};
-    }
     if (listener_->wait(poll)) {
       bridge::CanFrame f{};
       bridge::RxTimestamp ts{};
@@ -178,8 +172,51 @@ class ProcessFaults {
     while (next_ < pending_.size() && pending_[next_].at_s <= now_s_ + 1e-9) out.push_back(pending_[next_++]);
     return out;
   }
+  // The bench's time at the last due() [s] (-1 before the plant's first frame).
+  [[nodiscard]] double now_s() const noexcept { return now_s_; }
+  // A live process fault (start_s from now), given whether each daemon runs; the answer to its
+  // sender. ConfigError when it cannot be done.
+  std::string add_live(bridge::FaultSpec f, bool ecud_running, bool plantd_running) {
+    if (lockstep_ ? !clock_.synced() : !first_frame_) {
+      throw runtime::ConfigError("live fault: " + f.label +
+                                 ": the bench's clock has not started (no frame from plantd yet)");
+    }
+    const bool ecud = f.process == bridge::ProcessTarget::kEcud;
+    if (!(ecud ? ecud_running : plantd_running)) {
+      throw runtime::ConfigError("live fault: " + f.label + ": " + bridge::to_string(f.process) +
+                                 " is not running (killed earlier in this run): nothing to " +
+                                 bridge::to_string(f.kind));
+    }
+    for (std::size_t i = next_; i < pending_.size(); ++i) {
+      if (pending_[i].kill && pending_[i].target == f.process) {
+        char b[96];
+        std::snprintf(b, sizeof b, " has a kill pending at %.3f s (%s)", pending_[i].at_s, pending_[i].label.c_str());
+        throw runtime::ConfigError("live fault: " + f.label + ": " + bridge::to_string(f.process) + b);
+      }
+    }
+    f.label = bridge::live_label(f.label, " process", ++added_);
+    const double t0 = now_s_;
+    schedule(f, t0, true);
+    const auto ns = [&](std::int64_t rel) { return rel == bridge::kForever ? rel : rel + std::llround(t0 * 1e9); };
+    return bridge::live_answer(f.label, ns(f.start_ns), ns(f.end_ns));
+  }
 
  private:
+  void schedule(const bridge::FaultSpec& f, double t0, bool live) {
+    const double length = f.end_ns == bridge::kForever ? NAN : static_cast<double>(f.end_ns - f.start_ns) * 1e-9;
+    const double start = t0 + static_cast<double>(f.start_ns) * 1e-9;
+    insert({true, f.process, start, f.label, live, length});
+    if (f.kind == bridge::FaultKind::kRestart) {
+      insert({false, f.process, t0 + static_cast<double>(f.end_ns) * 1e-9, f.label, live, length});
+    }
+  }
+  // Into the pending actions in time order (after those due at the same time).
+  void insert(Action a) {
+    const auto at = std::upper_bound(pending_.begin() + static_cast<std::ptrdiff_t>(next_), pending_.end(), a.at_s,
+                                     [](double t, const Action& b) { return t < b.at_s; });
+    pending_.insert(at, std::move(a));
+  }
+
   std::vector<Action> pending_;
   std::size_t next_ = 0;
   std::unique_ptr<bridge::CanBus> listener_;
@@ -187,6 +224,7 @@ class ProcessFaults {
   bool lockstep_ = false;
   std::optional<std::chrono::steady_clock::time_point> first_frame_;
   double now_s_ = -1.0;  // before the plant's first frame
+  int added_ = 0;
 };
 
 }  // namespace
@@ -331,6 +369,13 @@ void add_run_command(CLI::App& app) {
                                        "--record",
                                        (dir / "plantd.rec").string()};
     if (o->lockstep) plantd.insert(plantd.end(), {"--lockstep-timeout", std::to_string(o->lockstep_timeout_s)});
+    // Live faults (hil fault RUN_FOLDER ...): hil run's own socket, named in the run folder
+    // (fault.control), routes each by its layer: bus faults to the gateway's socket, I/O faults to
+    // plantd's, process faults to this loop. Socket paths short enough for any run folder.
+    const std::string socket_stem = "/tmp/hil-" + std::to_string(::getpid());
+    const std::string plant_control = socket_stem + "-plantd.sock";
+    const std::string gateway_control = o->ecu_can.empty() ? "" : socket_stem + "-gateway.sock";
+    plantd.insert(plantd.end(), {"--control-socket", plant_control});
     std::vector<std::string> gateway;
     if (!o->ecu_can.empty()) {
       gateway = {o->gatewayd,
@@ -347,11 +392,7 @@ void add_run_command(CLI::App& app) {
                  "--ready-file",
                  (dir / "gateway.ready").string()};
       if (o->lockstep) gateway.push_back("--lockstep");
-      // Live faults (hil fault RUN_FOLDER ...): a socket path short enough for any run folder,
-      // named in the run folder.
-      const std::string control = "/tmp/hil-gateway-" + std::to_string(::getpid()) + ".sock";
-      gateway.insert(gateway.end(), {"--control-socket", control});
-      runtime::write_text_file(dir / "gateway.control", control + "\n");
+      gateway.insert(gateway.end(), {"--control-socket", gateway_control});
     }
     for (auto* v : {&ecud, &plantd}) {
       v->insert(v->end(), {"--lcm-url", o->lcm_url});
@@ -464,6 +505,45 @@ void add_run_command(CLI::App& app) {
     ChildProcess plant = ChildProcess::spawn(plantd, {{}, {}, dir / "plantd.log", false});
     int ecu_restarts = 0;
     bool plant_killed = false, ecu_killed = false;
+    std::optional<runtime::ControlSocket> fault_socket(std::in_place, socket_stem + "-fault.sock");
+    runtime::write_text_file(dir / "fault.control", fault_socket->path() + "\n");
+    std::vector<hil_lcm::run_event_t> live_fault_events;  // hil run's own: the live process faults
+    // A live fault's request -> the answer to its sender ("ok: ..." or "error: <why>").
+    const auto route_live_fault = [&](const std::string& text) -> std::string {
+      try {
+        const auto faults = bridge::read_live_faults(text);
+        const bridge::FaultLayer layer = faults.front().layer();
+        for (const auto& f : faults) {
+          if (f.layer() != layer) {
+            throw runtime::ConfigError("live fault: " + f.label +
+                                       ": one request, one layer (send bus, I/O and process faults apart)");
+          }
+        }
+        if (layer == bridge::FaultLayer::kProcess) {
+          std::string answer;
+          for (const auto& f : faults) {
+            answer += (answer.empty() ? "" : "\n") +
+                      process_faults.add_live(f, !ecu_killed && ecu.running(), !plant_killed && plant.running());
+          }
+          return answer;
+        }
+        const bool bus = layer == bridge::FaultLayer::kBus;
+        if (bus && gateway_control.empty()) {
+          throw runtime::ConfigError("live fault: " + faults.front().label +
+                                     ": bus faults need the fault gateway, and this run has none (hil run --ecu-can "
+                                     "BUS gives the ECU its own bus)");
+        }
+        if (!bus && plant_killed) {
+          throw runtime::ConfigError("live fault: " + faults.front().label +
+                                     ": plantd is not running (killed earlier in this run)");
+        }
+        const auto a = runtime::control_request(bus ? gateway_control : plant_control, text, 1.5,
+                                                bus ? "the fault gateway" : "plantd");
+        return a.code == 0 || a.code == 2 ? a.text : "error: " + a.text;
+      } catch (const std::exception& e) {
+        return std::string("error: ") + e.what();
+      }
+    };
     // --memory-every: the daemons' memory over the run (hil soak reads it).
     std::string memory_csv = "t_s,plantd_rss_kB,plantd_locked_kB,ecud_rss_kB,ecud_locked_kB,gateway_rss_kB\n";
     const auto run_start = std::chrono::steady_clock::now();
@@ -494,12 +574,26 @@ void add_run_command(CLI::App& app) {
           forwarded = true;
         }
         check_recorders(recorders);
-        // The scenario's process faults, at their time on the bench's clock.
+        while (const auto request = fault_socket->receive(0)) {
+          const std::string answer = route_live_fault(request->text);
+          std::fprintf(stderr, "hil run: live fault: %s\n", answer.c_str());
+          fault_socket->answer(*request, answer);
+        }
+        // The process faults, at their time on the bench's clock.
         for (const auto& action : process_faults.due(kPoll)) {
           if (action.kill) {
             ChildProcess& victim = action.target == bridge::ProcessTarget::kEcud ? ecu : plant;
             std::fprintf(stderr, "hil run: fault %s: kill -9 %s at %.3f s\n", action.label.c_str(),
-                         victim.name().c_str(), action.at_s);
+                         victim.name().c_str(), process_faults.now_s());
+            if (action.live) {  // recorded when it acts, on the bench's clock
+              hil_lcm::run_event_t e{};
+              e.t_s = process_faults.now_s();
+              e.utime = std::llround(e.t_s * 1e6);
+              e.kind = hil_lcm::run_event_t::FAULT;
+              e.value = action.length_s;
+              e.text = action.label;
+              live_fault_events.push_back(std::move(e));
+            }
             victim.signal(SIGKILL);
             (void)victim.wait();
             (action.target == bridge::ProcessTarget::kEcud ? ecu_killed : plant_killed) = true;
@@ -510,7 +604,8 @@ void add_run_command(CLI::App& app) {
               records.front().killed_by_scenario = true;
             }
           } else {
-            std::fprintf(stderr, "hil run: fault %s: ecud starts again at %.3f s\n", action.label.c_str(), action.at_s);
+            std::fprintf(stderr, "hil run: fault %s: ecud starts again at %.3f s\n", action.label.c_str(),
+                         process_faults.now_s());
             ++ecu_restarts;
             const std::string instance = "ecud-restart-" + std::to_string(ecu_restarts);
             ecu = start_ready(ecud_instance(ecud, dir / (instance + ".rec")), "ecud", dir / (instance + ".log"));
@@ -519,6 +614,8 @@ void add_run_command(CLI::App& app) {
         }
       }
     }();
+    fs::remove(dir / "fault.control");  // no live faults after the run
+    fault_socket.reset();
     if (o->memory_every_s > 0.0) runtime::write_text_file(dir / "memory.csv", memory_csv);
     if (plant_killed) {  // the ECU's reaction to the lost plant, on its own clock
       std::this_thread::sleep_for(std::chrono::seconds(1));
@@ -529,7 +626,6 @@ void add_run_command(CLI::App& app) {
     if (gw) {
       gw->signal(SIGTERM);
       gw_rc = gw->wait();
-      fs::remove(dir / "gateway.control");  // no live faults after the run
     }
     stop_recorders();
     std::fprintf(stderr, "hil run: plantd exited %d, ecud exited %d%s\n", plant_rc, ecu_rc,
@@ -557,8 +653,8 @@ void add_run_command(CLI::App& app) {
     // The run's recording: telemetry.lcm assembled from the daemons' own records (complete by
     // construction), with what the live capture lost stated; then the metrics from it (the same
     // code as `hil report`).
-    const auto recording =
-        tools::assemble_run_recording(records, dir / "telemetry-live.lcm", o->lockstep, dir / "telemetry.lcm");
+    const auto recording = tools::assemble_run_recording(records, live_fault_events, dir / "telemetry-live.lcm",
+                                                         o->lockstep, dir / "telemetry.lcm");
     write_recording_summary(recording, dir / "recording.json");
     for (const auto& src : recording.sources) {
       if (!src.describe.empty()) std::fprintf(stderr, "hil run: record %s\n", src.describe.c_str());

@@ -1,22 +1,13 @@
 #include "hil/console/live_fault.hpp"
 
-#include <poll.h>
-#include <unistd.h>
-
 #include <algorithm>
-#include <array>
-#include <atomic>
 #include <cctype>
-#include <cerrno>
-#include <cstdio>
-#include <cstring>
 #include <fstream>
 #include <sstream>
 
-#include <sys/socket.h>
-#include <sys/un.h>
 #include <toml++/toml.h>
 
+#include "hil/runtime/control_socket.hpp"
 #include "hil/runtime/toml_reader.hpp"
 
 namespace hil::console {
@@ -50,31 +41,6 @@ std::string toml_line(const std::string& arg) {
   }
   return key + " = " + quoted + "\"\n";
 }
-
-class Socket {
- public:
-  Socket() : fd_(::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0)) {}
-  ~Socket() {
-    if (fd_ >= 0) ::close(fd_);
-    if (!bound_.empty()) ::unlink(bound_.c_str());
-  }
-  Socket(const Socket&) = delete;
-  Socket& operator=(const Socket&) = delete;
-  [[nodiscard]] int fd() const { return fd_; }
-  bool bind_to(const std::string& path) {
-    sockaddr_un a{};
-    a.sun_family = AF_UNIX;
-    std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path.c_str());
-    ::unlink(path.c_str());
-    if (::bind(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) return false;
-    bound_ = path;
-    return true;
-  }
-
- private:
-  int fd_;
-  std::string bound_;
-};
 
 }  // namespace
 
@@ -128,34 +94,15 @@ std::vector<CatalogueFault> fault_catalogue(const fs::path& dir) {
 }
 
 FaultAnswer send_live_fault(const fs::path& run_folder, const std::string& table, double timeout_s) {
-  const fs::path control = run_folder / "gateway.control";
+  const fs::path control = run_folder / "fault.control";
   std::ifstream in(control);
   std::string socket_path;
   if (!in || !std::getline(in, socket_path) || socket_path.empty()) {
-    return {3, "no fault gateway for " + run_folder.string() + " (" + control.string() +
-                   " missing): is a `hil run --ecu-can ...` running there? (live faults need the gateway: give the "
-                   "ECU its own bus)"};
+    return {3, "no live faults for " + run_folder.string() + " (" + control.string() +
+                   " missing): is a `hil run` running there?"};
   }
-  static std::atomic<unsigned> serial{0};
-  Socket s;
-  const std::string reply = "/tmp/hil-fault-" + std::to_string(::getpid()) + "-" + std::to_string(serial++) + ".sock";
-  if (s.fd() < 0 || !s.bind_to(reply)) return {1, std::string("cannot open a reply socket: ") + std::strerror(errno)};
-  sockaddr_un to{};
-  to.sun_family = AF_UNIX;
-  std::snprintf(to.sun_path, sizeof to.sun_path, "%s", socket_path.c_str());
-  if (::sendto(s.fd(), table.data(), table.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to) < 0) {
-    return {3, "the gateway at " + socket_path + " does not listen (" + std::strerror(errno) + "): the run has ended?"};
-  }
-  pollfd p{s.fd(), POLLIN, 0};
-  if (::poll(&p, 1, static_cast<int>(timeout_s * 1000)) <= 0) {
-    char b[96];
-    std::snprintf(b, sizeof b, "no answer from the gateway within %.1f s", timeout_s);
-    return {3, b};
-  }
-  std::array<char, 4096> buf{};
-  const ssize_t n = ::recv(s.fd(), buf.data(), buf.size() - 1, 0);
-  std::string answer(buf.data(), n > 0 ? static_cast<std::size_t>(n) : 0);
-  return {answer.rfind("ok:", 0) == 0 ? 0 : 2, answer};
+  const auto a = runtime::control_request(socket_path, table, timeout_s, "hil run");
+  return {a.code, a.text};
 }
 
 }  // namespace hil::console

@@ -81,8 +81,9 @@ std::string losses_text(const std::map<std::string, std::uint64_t>& recorded,
 
 std::string RecordingSummary::live_losses() const { return have_live ? losses_text(recorded, live) : ""; }
 
-RecordingSummary assemble_run_recording(const std::vector<RecordSource>& sources, const fs::path& live, bool lockstep,
-                                        const fs::path& out) {
+RecordingSummary assemble_run_recording(const std::vector<RecordSource>& sources,
+                                        const std::vector<hil_lcm::run_event_t>& events, const fs::path& live,
+                                        bool lockstep, const fs::path& out) {
   RecordingSummary s;
   std::vector<Timed> all;
   std::int64_t plant_origin_us = 0;
@@ -141,6 +142,7 @@ RecordingSummary assemble_run_recording(const std::vector<RecordSource>& sources
       s.problems.push_back(std::string("the live capture: ") + e.what());
     }
   }
+  for (const auto& m : events) all.push_back({plant_origin_us + m.utime, order++, bridge::kChannelEvents, encoded(m)});
   for (const auto& [m, received] : ops) {
     const bool known = std::isfinite(m.t_s);
     all.push_back({known ? plant_origin_us + m.utime : received, order++, bridge::kChannelEvents, encoded(m)});

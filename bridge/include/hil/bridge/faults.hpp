@@ -17,6 +17,7 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "hil/bridge/can_frame.hpp"
@@ -111,6 +112,17 @@ struct FaultSpec {
 // The [[faults]] tables of `root` (none: empty). `duration_s` bounds the start times. Throws
 // ConfigError naming the file, the table, the key and the value.
 [[nodiscard]] std::vector<FaultSpec> read_faults(runtime::TomlReader& root, double duration_s);
+
+// A live fault (`hil fault`, the console): the text of [[faults]] tables, read exactly as a
+// scenario's (start_s counted from the moment it is taken). ConfigError if it is not, or has none.
+[[nodiscard]] std::vector<FaultSpec> read_live_faults(std::string_view toml);
+// Its label in the run: "3: stop SpeedSensors" (its table's number) -> "live<who> <n>: stop
+// SpeedSensors" (`who`: "" for the gateway's bus faults, " io" for plantd's, " process" for hil
+// run's; `n` the count of the one applying it).
+[[nodiscard]] std::string live_label(const std::string& label, const char* who, int n);
+// The answer to the sender of a taken live fault: "ok: <label> from <start> s to <end> s (bench
+// time)" (or "... to the end").
+[[nodiscard]] std::string live_answer(const std::string& label, std::int64_t start_ns, std::int64_t end_ns);
 
 // The faults of one layer.
 [[nodiscard]] std::vector<FaultSpec> faults_of(const std::vector<FaultSpec>& all, FaultLayer layer);

@@ -33,6 +33,7 @@
 #include "hil/plant/assembly.hpp"
 #include "hil/plant/io.hpp"
 #include "hil/plant/io_faults.hpp"
+#include "hil/plant/live_faults.hpp"
 #include "hil/plant/node.hpp"
 #include "hil/runtime/clock.hpp"
 #include "hil/runtime/timing.hpp"
@@ -96,6 +97,11 @@ class PlantExecutive {
   PlantExecutive(PlantAssembly& plant, bridge::CanBus& bus, const PlantNodeSettings& node_settings,
                  const ExecutiveSettings& settings, bridge::TelemetryPublisher* telemetry);
 
+  // Live I/O faults offered in `slot` (may be null: none) are taken at each tick boundary of
+  // run(), applied from that tick on and offered to the telemetry as a FAULT run event. `slot`
+  // must outlive the executive.
+  void take_live_faults(LiveFaultSlot* slot) noexcept { live_ = slot; }
+
   // Runs the scenario from the present state to its end (or a stop) with the given pacing.
   [[nodiscard]] PlantRun run(const PlantPacing& pacing);
 
@@ -107,6 +113,7 @@ class PlantExecutive {
  private:
   struct Period;
   bool await_answer(const PlantPacing& pacing, std::uint8_t echo, std::int64_t now_ns) noexcept;
+  void take_live_fault(std::int64_t now_ns) noexcept;
 
   PlantAssembly& plant_;
   bridge::CanBus& bus_;
@@ -117,7 +124,8 @@ class PlantExecutive {
   SensorSuite sensors_;
   ValveDriver valve_driver_;
   LatencyModel latency_;
-  IoFaults io_faults_;  // the scenario's sensor and valve faults
+  IoFaults io_faults_;  // the scenario's sensor and valve faults, and the live ones
+  LiveFaultSlot* live_ = nullptr;
   // Outside real time, a period's commands and valve voltages, applied ahead at its start (sized
   // at construction): what the integrator holds and for how long.
   std::vector<AppliedCommand> applied_;

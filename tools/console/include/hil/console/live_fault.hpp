@@ -1,6 +1,7 @@
-// A live bus fault into a running `hil run --ecu-can` (its fault gateway, tools/gateway): the keys
-// of one [[faults]] table (docs/testing.md), start_s counted from now, validated by the gateway as
-// a scenario's fault would be. Used by `hil fault` and by `hil console`.
+// A live fault into a running `hil run`: the keys of one [[faults]] table (docs/testing.md), start_s
+// counted from now, sent to the run's socket (its fault.control names it), where hil run routes
+// it by its layer (bus: the fault gateway, --ecu-can; io: plantd; process: hil run itself); each
+// reads it as a scenario's fault and answers. Used by `hil fault` and by `hil console`.
 #pragma once
 
 #include <filesystem>
@@ -27,11 +28,11 @@ struct CatalogueFault {
 [[nodiscard]] std::vector<CatalogueFault> fault_catalogue(const std::filesystem::path& dir);
 
 struct FaultAnswer {
-  int code = 0;      // 0 the gateway took it, 2 it refused it, 3 no gateway for that run, 1 local error
-  std::string text;  // the gateway's answer ("ok: ..." or the reason), or what went wrong
+  int code = 0;      // 0 taken, 2 refused, 3 no run to take it (or no answer), 1 local error
+  std::string text;  // the answer ("ok: <fault> from <t> s to <t> s (bench time)" or the reason), or what went wrong
 };
-// Sends `table` to the gateway of the run in `run_folder` (its gateway.control names the socket)
-// and waits for the answer.
+// Sends `table` to the run in `run_folder` (its fault.control names the socket) and waits for the
+// answer.
 [[nodiscard]] FaultAnswer send_live_fault(const std::filesystem::path& run_folder, const std::string& table,
                                           double timeout_s);
 

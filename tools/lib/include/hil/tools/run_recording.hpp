@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "hil/bridge/run_record.hpp"
+#include "hil_lcm/run_event_t.hpp"
 
 namespace hil::tools {
 
@@ -41,13 +42,17 @@ struct RecordingSummary {
 };
 
 // Writes `out` (an LCM log) from `sources` (the plant's first; a missing file is a problem, not an
-// exception) and the operator actions of `live` (lcm-logger's capture; may not exist). Lockstep:
+// exception), `events` (the run's own, from the tool that ran it: `hil run`'s live process faults,
+// t_s and utime on the bench's clock) and the operator actions of `live` (lcm-logger's capture;
+// may not exist). Both kinds of event are put on the plant's clock. Lockstep:
 // every daemon's records are on bench time, put on the plant's clock origin; real time: each on
 // its own origin (the records' utime counts from it), so the LCM timestamps of all are on one
 // wall clock. Throws runtime::ConfigError if `out` cannot be written or a record is of another
 // build.
-RecordingSummary assemble_run_recording(const std::vector<RecordSource>& sources, const std::filesystem::path& live,
-                                        bool lockstep, const std::filesystem::path& out);
+RecordingSummary assemble_run_recording(const std::vector<RecordSource>& sources,
+                                        const std::vector<hil_lcm::run_event_t>& events,
+                                        const std::filesystem::path& live, bool lockstep,
+                                        const std::filesystem::path& out);
 
 // What a live capture lost against an assembled log: per channel counts, as `hil report` states
 // them ("" when nothing). Reads both logs.
