@@ -38,3 +38,8 @@ add_test(NAME plugin_lockstep_on_udp
   COMMAND ${HIL_SOURCE_DIR}/test/netns_run.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_plugin_lockstep.py
           $<TARGET_FILE:hil> ${HIL_SOURCE_DIR} $<TARGET_FILE:hil_builtins> ${CMAKE_BINARY_DIR}/hil-tests/plugin-lockstep)
 set_tests_properties(plugin_lockstep_on_udp PROPERTIES LABELS hil-udp SKIP_RETURN_CODE 77 TIMEOUT 600)
+# Live faults of every layer (hil fault) into a real-time run on the UDP bus without a gateway.
+add_test(NAME hil_live_faults_udp
+  COMMAND ${HIL_SOURCE_DIR}/test/netns_run.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_live_faults.py
+          $<TARGET_FILE:hil> ${CMAKE_BINARY_DIR}/hil-tests/live-faults)
+set_tests_properties(hil_live_faults_udp PROPERTIES LABELS hil-udp SKIP_RETURN_CODE 77 TIMEOUT 180)

@@ -362,8 +362,9 @@ def test_dead_ecu():
 
 
 def test_live_fault():
-    """hil fault during a run: the gateway takes a bus fault now, the ECU reacts to it; a bad fault
-    is refused with its reason (exit 2); after the run there is no gateway (exit 3)."""
+    """hil fault during a run: the gateway takes a bus fault now, the ECU reacts to it; plantd
+    takes an I/O fault; a bad fault is refused with its reason (exit 2); after the run there is
+    no run to take one (exit 3)."""
     ecu_bus = "udp://239.74.163.3:43113" if IS_UDP else "vcan1"
     if not IS_UDP and not os.path.exists("/sys/class/net/vcan1"):
         print("SKIPPED live fault: no vcan1 (the gateway joins vcan0 and vcan1)")
@@ -375,7 +376,7 @@ def test_live_fault():
                               os.path.join(SCEN, "steady.toml"), "--duration", "8", "--out", out, "--json"]
                              + realtime_config(),
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    control = os.path.join(out, "gateway.control")
+    control = os.path.join(out, "fault.control")
     for _ in range(600):
         if os.path.exists(control) and os.path.exists(os.path.join(out, "gateway.ready")):
             break
@@ -389,8 +390,9 @@ def test_live_fault():
           good.returncode == 0 and good.stdout.startswith("ok: live 1: "), (good.stdout + good.stderr).strip())
     check("... a fault with a bad kind is refused with its reason (exit 2)",
           bad.returncode == 2 and "kind" in bad.stdout, (bad.stdout + bad.stderr).strip())
-    check("... an I/O fault is refused: the gateway applies bus faults (exit 2)",
-          io.returncode == 2 and "bus faults only" in io.stdout, (io.stdout + io.stderr).strip())
+    check("... an I/O fault goes to plantd, which takes it (exit 0)",
+          io.returncode == 0 and io.stdout.startswith("ok: live io 1: stuck ground_speed from "),
+          (io.stdout + io.stderr).strip())
     ecu = json.load(open(os.path.join(out, "ecud_summary.json")))
     gw = json.load(open(os.path.join(out, "gateway_summary.json")))
     # 0.5 s of SpeedSensors at 10 ms: 50 frames the gateway stopped (the guest's late wake-ups may
@@ -402,7 +404,7 @@ def test_live_fault():
           f"hil run exit {run_p.returncode}, live faults {gw['live_faults']}, dropped {gw['injector']['dropped']}, "
           f"ECU safe entries {ecu['safe_entries']}, final state {ecu['final_state']}")
     after = run([HIL, "fault", out, "kind=stop", "frame=SpeedSensors"], timeout=30)
-    check("... after the run there is no gateway to take one (exit 3)", after.returncode == 3,
+    check("... after the run there is no run to take one (exit 3)", after.returncode == 3,
           (after.stdout + after.stderr).strip()[:200])
 
 

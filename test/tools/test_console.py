@@ -10,7 +10,8 @@ private network namespace (test/netns_run.sh: multicast cannot leave it).
 - the target set from 0.20 to 0.25 on the page is acknowledged, and the plant's slip follows it;
 - one SMC gain set on the page is acknowledged and listed as an operator action; an out-of-range
   value is refused with its range;
-- a fault from the catalogue is taken by the run's gateway; CSV and PNG exports download;
+- a bus fault from the catalogue is taken by the run's gateway, an I/O fault (valve_stuck) by its
+  plantd, each with its bench interval; CSV and PNG exports download;
 - a wrong token, an unknown op and a message that is not JSON get clear errors (the console lives
   on); a WebSocket from another origin is refused;
 - stopped from the page, the run's telemetry log holds the operator actions and `hil report` lists
@@ -228,8 +229,9 @@ def main():
         check("and Run again once the fault has ended", back, text("#ecu-state"))
         Select(driver.find_element(By.ID, "fault")).select_by_value("valve_stuck")
         driver.find_element(By.ID, "inject").click()
-        back = until(driver, lambda d: "bus faults only" in text("#fault-status"))
-        check("an I/O fault of the catalogue is refused by the gateway with its reason", back, text("#fault-status"))
+        back = until(driver, lambda d: "ok: live io" in text("#fault-status") and "(bench time)" in text("#fault-status"))
+        check("an I/O fault of the catalogue (valve_stuck) is taken by plantd, with its bench interval", back,
+              text("#fault-status"))
 
         # Exports.
         driver.find_element(By.ID, "export-csv").click()
@@ -287,6 +289,8 @@ def main():
           and "set smc.boundary_layer_psi=1000: refused: out of range" in out and "fault corrupt_crc_hitch" in out
           and "hil set: set pid.kp=21.5: accepted" in out,
           out[-900:] + (rep.stderr[-300:] if rep else "no run folder"))
+    check("... and the live faults that took effect: the gateway's bus fault is not a run event, plantd's valve_stuck is",
+          "Live faults: 1" in out and "valve_stuck valve for" in out, out[-600:])
 
     # Replay of that run folder, read-only.
     port2 = free_port()

@@ -227,6 +227,17 @@ class ProcessFaults {
   int added_ = 0;
 };
 
+// A live fault's run event: its start on the bench's clock, its duration (NaN: to the end).
+hil_lcm::run_event_t fault_event(double t_s, double length_s, const std::string& label) {
+  hil_lcm::run_event_t e{};
+  e.t_s = t_s;
+  e.utime = std::llround(t_s * 1e6);
+  e.kind = hil_lcm::run_event_t::FAULT;
+  e.value = length_s;
+  e.text = label;
+  return e;
+}
+
 }  // namespace
 
 void add_run_command(CLI::App& app) {
@@ -507,7 +518,8 @@ void add_run_command(CLI::App& app) {
     bool plant_killed = false, ecu_killed = false;
     std::optional<runtime::ControlSocket> fault_socket(std::in_place, socket_stem + "-fault.sock");
     runtime::write_text_file(dir / "fault.control", fault_socket->path() + "\n");
-    std::vector<hil_lcm::run_event_t> live_fault_events;  // hil run's own: the live process faults
+    std::vector<hil_lcm::run_event_t> live_fault_events;  // hil run's own: the live bus and process faults
+    int bus_faults_taken = 0;
     // A live fault's request -> the answer to its sender ("ok: ..." or "error: <why>").
     const auto route_live_fault = [&](const std::string& text) -> std::string {
       try {
@@ -539,6 +551,17 @@ void add_run_command(CLI::App& app) {
         }
         const auto a = runtime::control_request(bus ? gateway_control : plant_control, text, 1.5,
                                                 bus ? "the fault gateway" : "plantd");
+        if (bus && a.code == 0) {
+          // The gateway records nothing: its faults are run events from here, on this loop's
+          // bench clock (the gateway's counts the same way: the wall clock since the plant's first
+          // frame), numbered as the gateway numbers them.
+          for (const auto& f : faults) {
+            live_fault_events.push_back(
+                fault_event(process_faults.now_s() + static_cast<double>(f.start_ns) * 1e-9,
+                            f.end_ns == bridge::kForever ? NAN : static_cast<double>(f.end_ns - f.start_ns) * 1e-9,
+                            bridge::live_label(f.label, "", ++bus_faults_taken)));
+          }
+        }
         return a.code == 0 || a.code == 2 ? a.text : "error: " + a.text;
       } catch (const std::exception& e) {
         return std::string("error: ") + e.what();
@@ -586,13 +609,7 @@ void add_run_command(CLI::App& app) {
             std::fprintf(stderr, "hil run: fault %s: kill -9 %s at %.3f s\n", action.label.c_str(),
                          victim.name().c_str(), process_faults.now_s());
             if (action.live) {  // recorded when it acts, on the bench's clock
-              hil_lcm::run_event_t e{};
-              e.t_s = process_faults.now_s();
-              e.utime = std::llround(e.t_s * 1e6);
-              e.kind = hil_lcm::run_event_t::FAULT;
-              e.value = action.length_s;
-              e.text = action.label;
-              live_fault_events.push_back(std::move(e));
+              live_fault_events.push_back(fault_event(process_faults.now_s(), action.length_s, action.label));
             }
             victim.signal(SIGKILL);
             (void)victim.wait();
