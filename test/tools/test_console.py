@@ -289,8 +289,9 @@ def main():
           and "set smc.boundary_layer_psi=1000: refused: out of range" in out and "fault corrupt_crc_hitch" in out
           and "hil set: set pid.kp=21.5: accepted" in out,
           out[-900:] + (rep.stderr[-300:] if rep else "no run folder"))
-    check("... and the live faults that took effect: the gateway's bus fault is not a run event, plantd's valve_stuck is",
-          "Live faults: 1" in out and "valve_stuck valve for" in out, out[-600:])
+    check("... and the live faults that took effect, at their bench time: the gateway's and plantd's",
+          "Live faults: 2" in out and "live 1: corrupt_crc HitchSensors for" in out
+          and "live io 1: valve_stuck valve for" in out, out[out.find("Live faults"):][:600])
 
     # Replay of that run folder, read-only.
     port2 = free_port()
