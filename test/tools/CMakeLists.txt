@@ -24,6 +24,11 @@ target_compile_definitions(test_telemetry_log PRIVATE HIL_SOURCE_DIR="${HIL_SOUR
 target_link_libraries(test_telemetry_log PRIVATE hil_tools GTest::gtest_main hil_warnings)
 gtest_discover_tests(test_telemetry_log PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
+add_executable(test_test_case test_test_case.cpp)
+target_compile_definitions(test_test_case PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")
+target_link_libraries(test_test_case PRIVATE hil_tools GTest::gtest_main hil_warnings)
+gtest_discover_tests(test_test_case PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
 # LCM over UDP multicast, inside a private network namespace the test creates (root).
 add_test(NAME lcm_udp_record_and_report
   COMMAND Python3::Interpreter ${CMAKE_CURRENT_SOURCE_DIR}/test_lcm_udp.py $<TARGET_FILE:hil>

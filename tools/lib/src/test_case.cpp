@@ -129,13 +129,14 @@ Expectation read_expectation(TomlReader& t, const TestCase& c) {
   Expectation e;
   e.name = t.any_string("name", "what the assertion checks, in words");
   const std::string check = t.string(
-      "check", {"reaches", "holds", "never", "max", "min", "mean", "max_abs", "mean_abs", "finite", "complete"},
+      "check",
+      {"reaches", "holds", "never", "max", "min", "mean", "max_abs", "mean_abs", "finite", "complete", "longest"},
       "the kind of assertion");
   const std::pair<const char*, E::Check> checks[] = {
-      {"reaches", E::Check::kReaches},  {"holds", E::Check::kHolds},      {"never", E::Check::kNever},
-      {"max", E::Check::kMax},          {"min", E::Check::kMin},          {"mean", E::Check::kMean},
-      {"max_abs", E::Check::kMaxAbs},   {"mean_abs", E::Check::kMeanAbs}, {"finite", E::Check::kFinite},
-      {"complete", E::Check::kComplete}};
+      {"reaches", E::Check::kReaches},   {"holds", E::Check::kHolds},      {"never", E::Check::kNever},
+      {"max", E::Check::kMax},           {"min", E::Check::kMin},          {"mean", E::Check::kMean},
+      {"max_abs", E::Check::kMaxAbs},    {"mean_abs", E::Check::kMeanAbs}, {"finite", E::Check::kFinite},
+      {"complete", E::Check::kComplete}, {"longest", E::Check::kLongest}};
   for (const auto& [n, k] : checks) {
     if (check == n) e.check = k;
   }
@@ -149,7 +150,8 @@ Expectation read_expectation(TomlReader& t, const TestCase& c) {
       if (!known_signal(e.minus, why)) throw ConfigError(t.where("minus") + " = \"" + e.minus + "\": " + why);
     }
   }
-  const bool condition = e.check == E::Check::kReaches || e.check == E::Check::kHolds || e.check == E::Check::kNever;
+  const bool condition = e.check == E::Check::kReaches || e.check == E::Check::kHolds || e.check == E::Check::kNever ||
+                         e.check == E::Check::kLongest;
   if (condition) {
     int given = 0;
     for (const auto& [key, op] : {std::pair{"equals", E::Op::kEquals}, std::pair{"not_equals", E::Op::kNotEquals},
@@ -181,6 +183,9 @@ Expectation read_expectation(TomlReader& t, const TestCase& c) {
   }
   if (e.check == E::Check::kReaches) {
     e.within_s = t.number("within_s", "s", 0.0, 1e6, "the condition must hold this soon after the window's start");
+  }
+  if (e.check == E::Check::kLongest) {
+    e.below_s = t.number("below_s", "s", 0.0, 1e6, "the longest stretch the condition may hold must be shorter");
   }
   if (t.has("from")) e.from = read_ref(t, "from");
   if (t.has("until")) e.until = read_ref(t, "until");
@@ -335,6 +340,42 @@ AssertionResult evaluate_one(const Expectation& e, const TestCase& c, const Case
     if (violations != 0) {
       a.measured += "; first at " + fmt("%.3f", first) + " s: " + value_text(e, first_v);
     }
+    if (n == 0) a.detail = "no samples in the window";
+    return a;
+  }
+  if (e.check == E::Check::kLongest) {
+    // A stretch lasts from its first sample to the next sample of the series (the one where the
+    // condition no longer holds, even past the window's end): 13 ECU periods in a row are 0.13 s.
+    // One that runs to the series' last sample gets that sample's spacing from the one before.
+    double longest = 0.0, longest_at = 0.0, start = 0.0;
+    std::size_t samples = 0, longest_samples = 0;
+    const auto end_stretch = [&](std::size_t i) {
+      const double next = i < s.t.size() ? s.t[i] : s.t[i - 1] + (i >= 2 ? s.t[i - 1] - s.t[i - 2] : 0.0);
+      if (samples != 0 && next - start > longest) {
+        longest = next - start;
+        longest_at = start;
+        longest_samples = samples;
+      }
+      samples = 0;
+    };
+    for (std::size_t i = 0; i < s.t.size(); ++i) {
+      if (s.t[i] < t0 - eps || s.t[i] > t1 + eps) {
+        if (samples != 0) end_stretch(i);
+        continue;
+      }
+      ++n;
+      if (holds(e, s.v[i])) {
+        if (samples++ == 0) start = s.t[i];
+      } else if (samples != 0) {
+        end_stretch(i);
+      }
+    }
+    if (samples != 0) end_stretch(s.t.size());
+    a.bound = "< " + fmt("%.3f", e.below_s) + " s in a row with " + condition_text(e) + " in " + window;
+    a.passed = n > 0 && longest < e.below_s - eps;
+    a.measured = longest_samples == 0 ? "never"
+                                      : fmt("%.3f", longest) + " s (" + std::to_string(longest_samples) +
+                                            " samples from " + fmt("%.3f", longest_at) + " s)";
     if (n == 0) a.detail = "no samples in the window";
     return a;
   }

@@ -9,6 +9,8 @@
 //   check = "never"    the condition holds at no sample of the window
 //   check = "max" | "min" | "mean" | "max_abs" | "mean_abs"   a statistic of `signal` (minus
 //                      `minus`, if given) over the window, `below` and/or `above` a bound
+//   check = "longest"  the longest stretch of consecutive samples of the window in which the
+//                      condition holds lasts less than `below_s` (e.g. the valve command saturated)
 //   check = "finite"   no NaN or infinity in any recorded number
 //   check = "complete" the log is complete (no gap, a run end) and holds every control period
 //
@@ -46,7 +48,8 @@ struct Expectation {
     kMaxAbs,
     kMeanAbs,
     kFinite,
-    kComplete
+    kComplete,
+    kLongest
   };
   enum class Ref : std::uint8_t { kStart, kEnd, kFaultStart, kFaultEnd, kRecovery };
   enum class Op : std::uint8_t { kNone, kEquals, kNotEquals, kAbove, kBelow };
@@ -58,6 +61,7 @@ struct Expectation {
   std::string value_text;              // as written (for reports)
   std::optional<double> below, above;  // statistics
   double within_s = 0.0;               // reaches
+  double below_s = 0.0;                // longest
   Ref from = Ref::kStart, until = Ref::kEnd;
   int fault = 1;
   double after_s = 0.0, until_after_s = 0.0;
