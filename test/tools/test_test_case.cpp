@@ -17,7 +17,7 @@ namespace {
 
 // Per-process names: ctest runs these tests in parallel processes.
 std::filesystem::path write_case(const std::string& name, const std::string& expect) {
-  const auto p = std::filesystem::temp_directory_path() / (std::to_string(::getpid()) + "_" + name + ".toml");
+  auto p = std::filesystem::temp_directory_path() / (std::to_string(::getpid()) + "_" + name + ".toml");
   std::ofstream(p) << "base = \"" << HIL_SOURCE_DIR << "/config/scenarios/steady.toml\"\n"
                    << "duration_s = 2.0\n[test]\nseed = 1\n"
                    << "[[faults]]\nkind = \"dropout\"\nsensor = \"ground_speed\"\nstart_s = 0.5\nduration_s = 0.5\n"
