@@ -60,6 +60,9 @@ void add_export_command(CLI::App& app) {
       throw runtime::ConfigError(telemetry.string() + ": no such file (not a run folder)");
     }
     const fs::path out = o->out.empty() ? dir / "telemetry.mcap" : fs::path(o->out);
+    if (const fs::path parent = fs::absolute(out).parent_path(); !fs::is_directory(parent)) {
+      throw runtime::ConfigError("--out " + out.string() + ": no such folder " + parent.string());
+    }
     const fs::path python = HIL_VENV_PYTHON;
     if (!fs::exists(python)) {
       std::fprintf(stderr,
