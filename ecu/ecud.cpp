@@ -24,7 +24,7 @@ namespace {
 
 struct Options : hil::runtime::DaemonOptions {
   std::string ecu, controller = "smc", ready_file;
-  double target = 0.2, max_run_s = 0.0, kill_at_s = -1.0, record_s = 3600.0;
+  double target = 0.2, max_run_s = 0.0, kill_at_s = -1.0, start_at_s = 0.0, record_s = 3600.0;
   bool disabled = false;
 };
 
@@ -55,9 +55,18 @@ int run(const Options& o) {
   runtime::MonotonicClock clock;
   const std::int64_t max_run_ns = std::llround(o.max_run_s * 1e9);
   ecu::EcuRun r;
+  bool late_start = false;
   if (o.lockstep) {
     if (o.kill_at_s >= 0.0) task.kill_at(std::llround(o.kill_at_s * 1e9));
+    if (o.start_at_s > 0.0) task.start_at(std::llround(o.start_at_s * 1e9));
     r = task.run_lockstep(clock, max_run_ns);
+    if (o.start_at_s > 0.0 && task.first_period_ns() > std::llround(o.start_at_s * 1e9)) {
+      // Came up after the plant had passed its restart time: the restart was late (the verdicts
+      // of the run then depend on the host's speed).
+      std::fprintf(stderr, "ecud: error: --start-at %.3f s: the first period reached was %.3f s (started too late)\n",
+                   o.start_at_s, static_cast<double>(task.first_period_ns()) * 1e-9);
+      late_start = true;
+    }
     if (r.reached_kill_time) {
       // A process fault: killed at that period, like kill -9 (no summary, no goodbye).
       std::fprintf(stderr, "ecud: the scheduled kill at %.3f s (bench time): SIGKILL\n", o.kill_at_s);
@@ -113,7 +122,7 @@ int run(const Options& o) {
                                o.ecu + " [control] period_s)");
   }
   if (r.stopped_by_policy) return runtime::kExitOverrunPolicy;
-  return recorded ? runtime::kExitOk : runtime::kExitError;
+  return recorded && !late_start ? runtime::kExitOk : runtime::kExitError;
 }
 
 }  // namespace
@@ -149,6 +158,11 @@ int main(int argc, char** argv) {
                    "lockstep: die by SIGKILL at this bench time [s], before answering its period (a process fault "
                    "at exactly its period; hil run passes it; -1: never)")
         ->check(hil::runtime::float_range_or(0.0, hil::runtime::kMaxSeconds, -1.0))
+        ->capture_default_str();
+    app.add_option("--start-at", o.start_at_s,
+                   "lockstep: begin at the sync of this bench time [s], not seeing any frame before it (a restart "
+                   "at exactly its period: hil run starts the process during the fault and passes it; 0: at once)")
+        ->check(hil::runtime::float_range(0.0, hil::runtime::kMaxSeconds))
         ->capture_default_str();
     if (const auto rc = hil::runtime::parse_command_line(app, argc, argv, "ecud")) return *rc;
     return run(o);

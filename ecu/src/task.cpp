@@ -17,6 +17,11 @@ EcuTask::EcuTask(EcuNode& node, bridge::CanBus& bus, std::int64_t period_ns,
                  bridge::TelemetryPublisher* telemetry) noexcept
     : node_(node), bus_(bus), period_ns_(period_ns), telemetry_(telemetry) {}
 
+void EcuTask::start_at(std::int64_t at_ns) noexcept {
+  start_at_ns_ = at_ns;
+  started_ = at_ns <= 0;
+}
+
 void EcuTask::period(std::int64_t now_ns, std::uint8_t echo) noexcept {
   node_.run_period(now_ns, echo);
   ++counters_.periods;
@@ -28,6 +33,7 @@ int EcuTask::run_pending() noexcept {
   bridge::CanFrame fr{};
   bridge::RxTimestamp ts{};
   while (bus_.receive(fr, ts) == bridge::BusStatus::kOk) {
+    if (!started_ && fr.id != db::LockstepSync::kId) continue;  // not there yet
     if (fr.id != db::LockstepSync::kId) {
       node_.handle(fr, next_index_ * period_ns_);
       continue;
@@ -44,6 +50,11 @@ int EcuTask::run_pending() noexcept {
       continue;  // not our clock: no period runs on it
     }
     const auto index = static_cast<std::int64_t>(sync.period_index);
+    if (!started_) {
+      if (index * period_ns_ < start_at_ns_) continue;
+      started_ = true;
+    }
+    if (first_period_ns_ < 0) first_period_ns_ = index * period_ns_;
     if (index * period_ns_ >= kill_at_ns_) {
       killed_ = true;  // this period is never answered
       return periods;

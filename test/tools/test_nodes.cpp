@@ -474,6 +474,28 @@ TEST(Nodes, LockstepEcuTaskRunsOnePeriodPerSyncOnSimulatedTimeEvenWithoutSensors
   EXPECT_EQ(task.counters().periods, static_cast<std::uint64_t>(k));
 }
 
+TEST(Nodes, LockstepEcuTaskStartedEarlyBeginsExactlyAtItsRestartTime) {
+  // A restart in lockstep: the process is up during the fault and sees nothing before its period,
+  // so its first period (and answer) is exactly the restart's, however early it started.
+  Bench b;
+  ecu::EcuTask task(b.ecu, b.bus.endpoint(1), 10 * kMs, nullptr);
+  task.start_at(350 * kMs);
+  for (int k = 30; k < 35; ++k) {
+    (void)b.send_sensors();
+    const auto echo = b.plant.send_sync(k, 10 * kMs, 0);
+    EXPECT_EQ(task.run_pending(), 0) << "period " << k << " is before the restart";
+    EXPECT_FALSE(b.plant.receive(b.now(), echo)) << "no answer before the restart";
+    b.drain();
+  }
+  EXPECT_EQ(b.ecu.counters().periods, 0u);
+  EXPECT_EQ(b.ecu.counters().sensor_frames_ok, 0u) << "frames before the restart are not seen";
+  (void)b.send_sensors();
+  const auto echo = b.plant.send_sync(35, 10 * kMs, 0);
+  EXPECT_EQ(task.run_pending(), 1);
+  EXPECT_TRUE(b.plant.receive(b.now(), echo));
+  EXPECT_EQ(task.first_period_ns(), 350 * kMs);
+}
+
 TEST(Nodes, LockstepEcuTaskRunsNoPeriodOnAPlantWithAnotherPeriod) {
   Bench b;
   ecu::EcuTask task(b.ecu, b.bus.endpoint(1), 10 * kMs, nullptr);

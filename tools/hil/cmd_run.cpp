@@ -146,7 +146,8 @@ class ProcessFaults {
     double at_s;
     std::string label;
     bool live = false;
-    double length_s = NAN;  // live: the fault's duration (NaN: to the end)
+    double length_s = NAN;      // live: the fault's duration (NaN: to the end)
+    double restart_at_s = NAN;  // the kill of a restart: when the process starts again
   };
   ProcessFaults(const std::vector<bridge::FaultSpec>& faults, bool lockstep, const std::string& bus)
       : listener_(bridge::open_can_bus(bus, 4 << 20)), lockstep_(lockstep) {
@@ -206,10 +207,9 @@ class ProcessFaults {
   void schedule(const bridge::FaultSpec& f, double t0, bool live) {
     const double length = f.end_ns == bridge::kForever ? NAN : static_cast<double>(f.end_ns - f.start_ns) * 1e-9;
     const double start = t0 + static_cast<double>(f.start_ns) * 1e-9;
-    insert({true, f.process, start, f.label, live, length});
-    if (f.kind == bridge::FaultKind::kRestart) {
-      insert({false, f.process, t0 + static_cast<double>(f.end_ns) * 1e-9, f.label, live, length});
-    }
+    const double restart = t0 + static_cast<double>(f.end_ns) * 1e-9;
+    insert({true, f.process, start, f.label, live, length, f.kind == bridge::FaultKind::kRestart ? restart : NAN});
+    if (f.kind == bridge::FaultKind::kRestart) insert({false, f.process, restart, f.label, live, length});
   }
   // Into the pending actions in time order (after those due at the same time).
   void insert(Action a) {
@@ -589,6 +589,7 @@ void add_run_command(CLI::App& app) {
                     static_cast<long long>(g ? g->rss_kB : 0));
       memory_csv += row;
     };
+    bool started_early = false;  // lockstep: the restarted ecud is already running
     const int plant_rc = [&] {
       bool forwarded = false;
       while (true) {
@@ -623,6 +624,22 @@ void add_run_command(CLI::App& app) {
             } else {
               records.front().killed_by_scenario = true;
             }
+            // Lockstep: the restart is exact, as the kill is: the new ecud starts now, during the
+            // fault, and begins at the sync of its restart time (ecud --start-at), however long
+            // its start takes on this host. In real time it starts when the restart is due.
+            if (o->lockstep && !std::isnan(action.restart_at_s)) {
+              std::fprintf(stderr, "hil run: fault %s: ecud starts now, to begin at %.3f s (bench time)\n",
+                           action.label.c_str(), action.restart_at_s);
+              ++ecu_restarts;
+              const std::string instance = "ecud-restart-" + std::to_string(ecu_restarts);
+              std::vector<std::string> argv = ecud;
+              argv.insert(argv.end(), {"--start-at", std::to_string(action.restart_at_s)});
+              ecu = start_ready(ecud_instance(argv, dir / (instance + ".rec")), "ecud", dir / (instance + ".log"));
+              ecu_killed = false;
+              started_early = true;
+            }
+          } else if (started_early) {
+            started_early = false;  // started at the kill (lockstep)
           } else {
             std::fprintf(stderr, "hil run: fault %s: ecud starts again at %.3f s\n", action.label.c_str(),
                          process_faults.now_s());

@@ -54,6 +54,12 @@ class EcuTask {
   // is not answered and run_lockstep() returns with reached_kill_time, so that the process dies at
   // exactly that period however late the orchestrator's kill -9 arrives.
   void kill_at(std::int64_t at_ns) noexcept { kill_at_ns_ = at_ns; }
+  // Lockstep: a restart at bench time `at_ns` (a process fault's end): every frame and sync before
+  // that period is ignored, as if the process were not there yet, so that the ECU's first period
+  // is exactly that one however long the process took to start (it is started early, during the
+  // fault). The first period run is `first_period_ns()`.
+  void start_at(std::int64_t at_ns) noexcept;
+  [[nodiscard]] std::int64_t first_period_ns() const noexcept { return first_period_ns_; }
   [[nodiscard]] const EcuTaskCounters& counters() const noexcept { return counters_; }
   // The plant's period as the last mismatching LockstepSync gave it [ns] (0: none).
   [[nodiscard]] std::int64_t plant_period_ns() const noexcept { return plant_period_ns_; }
@@ -69,6 +75,9 @@ class EcuTask {
   std::int64_t next_index_ = 0;  // period the frames received now belong to
   std::int64_t plant_period_ns_ = 0;
   std::int64_t kill_at_ns_ = INT64_MAX;
+  std::int64_t start_at_ns_ = 0;
+  std::int64_t first_period_ns_ = -1;  // not run yet
+  bool started_ = true;                // false until the sync of start_at
   bool killed_ = false;
   EcuTaskCounters counters_{};
 };
