@@ -139,8 +139,12 @@ def main():
         return report()
     plant_origin_us = by["dropout ground_speed"][3] - by["dropout ground_speed"][0] * 1e6
     ecu_ts = [ts for channel, ts, _ in events if channel == "HIL_ECU"]
-    subprocess.run([hil, "report", run, "--no-plots", "--json", "--out", os.path.join(out, "report")],
-                   capture_output=True, text=True, timeout=120, check=True)
+    # Exit 4 too: a real-time plant that woke late on a loaded host skips a period (a sample
+    # missing from its own record, reported); the reactions are judged all the same.
+    r = subprocess.run([hil, "report", run, "--no-plots", "--json", "--out", os.path.join(out, "report")],
+                       capture_output=True, text=True, timeout=120)
+    check("hil report of the run folder (exit 0, or 4 for periods a late plant skipped)", r.returncode in (0, 4)
+          and (r.returncode == 0 or "plant samples missing" in r.stderr), r.stderr[-400:])
     ecu = rows(os.path.join(out, "report", "ecu_state.csv"))
     plant = rows(os.path.join(out, "report", "run_smc.csv"))
     check("one timestamp per ECU record", len(ecu) == len(ecu_ts), f"{len(ecu)} rows, {len(ecu_ts)} events")

@@ -46,8 +46,8 @@ def main():
         r = h("set", "--can", "udp", "pid.kp=fast")
         check("a value that is no number: exit 2", r.returncode == 2 and "not a number" in r.stderr, r.stderr)
         a = h("get", "--can", "udp", "--all")
-        check("hil get --all lists every parameter with its range (28: the node 3, smc 8, fuzzy PID 13, PID 4)",
-              a.returncode == 0 and len(a.stdout.strip().splitlines()) == 28 and "[0, 1000]" in a.stdout,
+        check("hil get --all lists every parameter with its range (29: the node 3, smc 9, fuzzy PID 13, PID 4)",
+              a.returncode == 0 and len(a.stdout.strip().splitlines()) == 29 and "[0, 1000]" in a.stdout,
               a.stdout + a.stderr)
     finally:
         d.terminate()
