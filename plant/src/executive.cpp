@@ -72,11 +72,13 @@ bool PlantExecutive::await_answer(const PlantPacing& pacing, std::uint8_t echo, 
   const auto* lockstep = std::get_if<Lockstep>(&pacing);
   bool answered = node_.receive(now_ns, echo);
   if (lockstep == nullptr || lockstep->wall == nullptr) return answered;
-  const std::int64_t give_up = lockstep->wall->now_ns() + lockstep->timeout_ns;
+  const std::int64_t wait = ecu_answered_last_ ? std::max(lockstep->timeout_ns, kLiveEcuWait_ns) : lockstep->timeout_ns;
+  const std::int64_t give_up = lockstep->wall->now_ns() + wait;
   while (!answered && !runtime::stop_requested() && lockstep->wall->now_ns() < give_up) {
     (void)bus_.wait(kLockstepPoll);
     answered = node_.receive(now_ns, echo);
   }
+  ecu_answered_last_ = answered;
   return answered;  // unanswered: the command timeout takes over
 }
 

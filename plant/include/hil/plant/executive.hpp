@@ -51,9 +51,13 @@ class InProcessPeer {
 struct AsFastAsPossible {
   InProcessPeer* peer;
 };
+// Lockstep: an ECU that answered the last period is alive; a late answer of a live ECU (a loaded
+// host) is waited for at least kLiveEcuWait_ns, so the run does not depend on the host's speed;
+// once a period went unanswered (the ECU is down: a process fault) each period waits `timeout_ns`.
+inline constexpr std::int64_t kLiveEcuWait_ns = 2'000'000'000;
 struct Lockstep {
   runtime::Clock* wall;     // for the answer timeout only
-  std::int64_t timeout_ns;  // wall time to wait for the answer of one period
+  std::int64_t timeout_ns;  // wall time to wait for the answer of one period (see above)
 };
 struct Deadline {
   runtime::DeadlinePacer* pacer;  // ticks of the plant's tick length
@@ -126,6 +130,7 @@ class PlantExecutive {
   LatencyModel latency_;
   IoFaults io_faults_;  // the scenario's sensor and valve faults, and the live ones
   LiveFaultSlot* live_ = nullptr;
+  bool ecu_answered_last_ = true;  // lockstep: the last period was answered (the ECU is alive)
   // Outside real time, a period's commands and valve voltages, applied ahead at its start (sized
   // at construction): what the integrator holds and for how long.
   std::vector<AppliedCommand> applied_;
