@@ -123,7 +123,9 @@ std::size_t record_bytes_per_period() noexcept {
   const std::size_t plant = record_entry_bytes(hil_lcm::plant_state_t{});
   const std::size_t ecu = record_entry_bytes(hil_lcm::ecu_state_t{});
   const std::size_t rt = record_entry_bytes(hil_lcm::rt_stats_t{});
-  const std::size_t event = kEntryHeaderBytes + padded(8 + 8 + 8 + 1 + 8 + 4 + kEventTextBytes);
+  EventSample longest{};
+  longest.text.fill('x');  // payload_bytes() counts at most the 47 characters an event keeps
+  const std::size_t event = record_entry_bytes(longest);
   return std::max(plant, ecu) + rt + 2 * event;
 }
 

@@ -590,6 +590,12 @@ void add_run_command(CLI::App& app) {
       memory_csv += row;
     };
     bool started_early = false;  // lockstep: the restarted ecud is already running
+    // A new ecud instance: its own log and record (ecud-restart-N).
+    const auto restart_ecud = [&](const std::vector<std::string>& argv) {
+      const std::string instance = "ecud-restart-" + std::to_string(++ecu_restarts);
+      ecu = start_ready(ecud_instance(argv, dir / (instance + ".rec")), "ecud", dir / (instance + ".log"));
+      ecu_killed = false;
+    };
     const int plant_rc = [&] {
       bool forwarded = false;
       while (true) {
@@ -630,12 +636,9 @@ void add_run_command(CLI::App& app) {
             if (o->lockstep && !std::isnan(action.restart_at_s)) {
               std::fprintf(stderr, "hil run: fault %s: ecud starts now, to begin at %.3f s (bench time)\n",
                            action.label.c_str(), action.restart_at_s);
-              ++ecu_restarts;
-              const std::string instance = "ecud-restart-" + std::to_string(ecu_restarts);
               std::vector<std::string> argv = ecud;
               argv.insert(argv.end(), {"--start-at", std::to_string(action.restart_at_s)});
-              ecu = start_ready(ecud_instance(argv, dir / (instance + ".rec")), "ecud", dir / (instance + ".log"));
-              ecu_killed = false;
+              restart_ecud(argv);
               started_early = true;
             }
           } else if (started_early) {
@@ -643,10 +646,7 @@ void add_run_command(CLI::App& app) {
           } else {
             std::fprintf(stderr, "hil run: fault %s: ecud starts again at %.3f s\n", action.label.c_str(),
                          process_faults.now_s());
-            ++ecu_restarts;
-            const std::string instance = "ecud-restart-" + std::to_string(ecu_restarts);
-            ecu = start_ready(ecud_instance(ecud, dir / (instance + ".rec")), "ecud", dir / (instance + ".log"));
-            ecu_killed = false;
+            restart_ecud(ecud);
           }
         }
       }

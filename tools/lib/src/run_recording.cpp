@@ -168,8 +168,6 @@ RecordingSummary assemble_run_recording(const std::vector<RecordSource>& sources
       throw runtime::ConfigError(out.string() + ": cannot write the LCM log");
     }
   }
-  // What the live capture has that was not assembled from the records is the operators' (counted
-  // on both sides): the loss statement compares like with like.
   return s;
 }
 
