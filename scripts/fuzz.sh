@@ -8,6 +8,7 @@
 #   scripts/fuzz.sh                 all targets, 60 s each
 #   scripts/fuzz.sh csv lcm_log     some of them
 #   HIL_FUZZ_SECONDS=600 scripts/fuzz.sh can_frames
+#   HIL_FUZZ_JOBS=1 scripts/fuzz.sh  one target at a time (default: as many as cores)
 #
 # A failing input is copied to test/fuzz/corpus/<target>/crash-<sha1> (commit it with the fix) and
 # the script exits 1 after the other targets ran. Needs clang, libclang-rt-14-dev, libomp-14-dev
@@ -30,17 +31,14 @@ cmake -S "$ROOT" -B "$FUZZ_DIR" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMA
   -DCMAKE_CXX_COMPILER=clang++ -DHIL_FUZZ=ON -DHIL_BUILD_TESTS=OFF -DPython3_EXECUTABLE=/usr/bin/python3 >/dev/null
 cmake --build "$FUZZ_DIR" --target $(printf 'fuzz_%s ' "${TARGETS[@]}") -j "$(nproc)"
 
-failed=()
-total_start=$(date +%s)
-for t in "${TARGETS[@]}"; do
-  seeds="$ROOT/test/fuzz/corpus/$t"
-  work="$FUZZ_DIR/corpus/$t"          # the seeds plus what this machine's runs found (not committed)
-  artifacts="$FUZZ_DIR/artifacts/$t/"
+# One target: its log line, and the target's name in $FUZZ_DIR/failed-<target> if it failed.
+fuzz_one() {
+  local t="$1" seeds="$ROOT/test/fuzz/corpus/$1" work="$FUZZ_DIR/corpus/$1" artifacts="$FUZZ_DIR/artifacts/$1/"
+  # work: the seeds plus what this machine's runs found (not committed)
   mkdir -p "$work" "$artifacts"
-  rm -f "$artifacts"/*
-  out="$FUZZ_DIR/fuzz_$t.log"
+  rm -f "$artifacts"/* "$FUZZ_DIR/failed-$t"
+  local out="$FUZZ_DIR/fuzz_$t.log" start rc=0 took runs cov
   start=$(date +%s)
-  rc=0
   # -timeout: one input taking 10 s is a hang; -rss_limit_mb: 2 GiB is a leak or a huge allocation.
   ( cd "$artifacts" && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
       "$FUZZ_DIR/test/fuzz/fuzz_$t" -max_total_time="$SECONDS_EACH" -timeout=10 -rss_limit_mb=2048 \
@@ -49,7 +47,7 @@ for t in "${TARGETS[@]}"; do
   runs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$out" | tail -1)
   cov=$(grep -oE 'cov: [0-9]+ ft: [0-9]+' "$out" | tail -1 || true)
   if [ "$rc" -ne 0 ]; then
-    failed+=("$t")
+    touch "$FUZZ_DIR/failed-$t"
     log "fuzz_$t FAILED after ${took} s (exit $rc); its log: $out"
     grep -E 'ERROR|runtime error|SUMMARY|Test unit written' "$out" | head -8 >&2 || true
     for a in "$artifacts"*; do
@@ -61,8 +59,26 @@ for t in "${TARGETS[@]}"; do
   else
     log "fuzz_$t: ran ${took} s, ${runs:-?} inputs, ${cov:-}, corpus $(ls "$work" | wc -l) + $(ls "$seeds" | wc -l) seeds: no failure"
   fi
+}
+
+# HIL_FUZZ_JOBS targets at a time (default: one per core); each libFuzzer process is single-threaded.
+JOBS="${HIL_FUZZ_JOBS:-$(nproc)}"
+total_start=$(date +%s)
+running=0
+for t in "${TARGETS[@]}"; do
+  if [ "$running" -ge "$JOBS" ]; then
+    wait -n || true
+    running=$((running - 1))
+  fi
+  fuzz_one "$t" &
+  running=$((running + 1))
 done
-log "fuzzing took $(( $(date +%s) - total_start )) s for ${#TARGETS[@]} targets (${SECONDS_EACH} s each)"
+wait
+failed=()
+for t in "${TARGETS[@]}"; do
+  [ -e "$FUZZ_DIR/failed-$t" ] && failed+=("$t")
+done
+log "fuzzing took $(( $(date +%s) - total_start )) s for ${#TARGETS[@]} targets (${SECONDS_EACH} s each, $JOBS at a time)"
 if [ ${#failed[@]} -gt 0 ]; then
   log "failing targets: ${failed[*]}"
   exit 1

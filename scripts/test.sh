@@ -12,14 +12,23 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 source "$ROOT/scripts/setup.sh"
 JOBS="$(nproc)"
+# Each stage's wall time, so that a CI log shows where the budget goes.
+STAGE_NAME="set-up and build"
+STAGE_START=0
+stage() {
+  log "  ($STAGE_NAME: $((SECONDS - STAGE_START)) s; $((SECONDS / 60)) min since the start)"
+  STAGE_NAME="$1"
+  STAGE_START=$SECONDS
+  log "$1"
+}
 
-log "unit and integration tests"
+stage "unit and integration tests"
 ctest --test-dir "$BUILD_DIR" -L 'unit|integration' --output-on-failure -j "$JOBS"
 
-log "lint: clang-format and clang-tidy"
+stage "lint: clang-format and clang-tidy"
 "$ROOT/scripts/lint.sh"
 
-log "sanitizer build (address + undefined) and its unit tests"
+stage "sanitizer build (address + undefined) and its unit tests"
 ASAN_DIR="$ROOT/build-asan"
 cmake -S "$ROOT" -B "$ASAN_DIR" -G Ninja -DCMAKE_BUILD_TYPE=Debug -DHIL_SANITIZE=ON \
   -DHIL_WERROR="${HIL_WERROR:-$([ "${CI:-}" = true ] && echo ON || echo OFF)}" \
@@ -28,18 +37,18 @@ cmake --build "$ASAN_DIR" -j "$JOBS"
 ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
   ctest --test-dir "$ASAN_DIR" -L unit --output-on-failure -j "$JOBS"
 
-log "fuzzing (libFuzzer, ${HIL_FUZZ_SECONDS:-60} s per target)"
+stage "fuzzing (libFuzzer, ${HIL_FUZZ_SECONDS:-60} s per target)"
 "$ROOT/scripts/fuzz.sh"
 
-log "hil tests on the UDP bus (a private network namespace on this host)"
+stage "hil tests on the UDP bus (a private network namespace on this host)"
 ctest --test-dir "$BUILD_DIR" -L hil-udp -V
 
 CANVM="$ROOT/../shared/tools/canvm/run-in-can-vm.sh"
 if ip link show vcan0 >/dev/null 2>&1; then
-  log "hil tests on this host's vcan0"
+  stage "hil tests on this host's vcan0"
   ctest --test-dir "$BUILD_DIR" -L '^hil$' -V
 elif [ -x "$CANVM" ] && [ "$(id -u)" = 0 ]; then
-  log "hil tests inside the CAN guest ($CANVM)"
+  stage "hil tests inside the CAN guest ($CANVM)"
   # Emulated CPUs: the real-time HIL runs use a 5 ms plant tick there (test/hil/run_hil_tests.py).
   # -V: the HIL checks and the real-time timing summaries appear in the log.
   # vcan0 and vcan1: the fault gateway joins them (the fault catalogue in lockstep, live faults).
@@ -49,4 +58,4 @@ else
   log "hil tests SKIPPED: no vcan0 here and no CAN guest runner (as root) at $CANVM"
   log "  to run them: sudo modprobe vcan; sudo ip link add dev vcan0 type vcan; sudo ip link set up vcan0"
 fi
-log "all test stages passed"
+stage "all test stages passed"
