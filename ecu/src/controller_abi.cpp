@@ -5,7 +5,10 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <map>
 #include <set>
+#include <sstream>
 
 #include "hil/ecu/builtins.hpp"
 #include "hil/runtime/toml_reader.hpp"
@@ -35,6 +38,12 @@ bool valid_name(const char* s, std::string_view extra) {
   return true;
 }
 
+// The in-process controllers by name (register_in_process_controller).
+std::map<std::string, ControllerType, std::less<>>& in_process_registry() {
+  static std::map<std::string, ControllerType, std::less<>> r;
+  return r;
+}
+
 std::string dl_error() {
   const char* e = dlerror();
   return e != nullptr ? e : "unknown error";
@@ -43,6 +52,25 @@ std::string dl_error() {
 }  // namespace
 
 bool is_plugin_spec(std::string_view spec) noexcept { return spec.substr(0, kPluginPrefix.size()) == kPluginPrefix; }
+bool is_in_process_spec(std::string_view spec) noexcept {
+  return spec.substr(0, kInProcessPrefix.size()) == kInProcessPrefix;
+}
+
+void register_in_process_controller(const hil_controller_descriptor* d, std::shared_ptr<void> keep, std::string origin,
+                                    std::string identity) {
+  if (d == nullptr) throw ConfigError(origin + ": no descriptor");
+  validate_descriptor(*d, origin);
+  for (const auto* b : builtin_descriptors()) {
+    if (std::string_view(d->name) == b->name) {
+      throw ConfigError(origin + ": the name \"" + d->name + "\" is a built-in controller's; choose another");
+    }
+  }
+  ControllerType t(std::move(keep), d, {});
+  t.host_ = std::move(origin);
+  t.identity_ = std::move(identity);
+  auto& r = in_process_registry();
+  r.insert_or_assign(std::string(d->name), std::move(t));
+}
 
 const char* to_string(ControllerFaultCause c) noexcept {
   switch (c) {
@@ -125,6 +153,15 @@ ControllerType ControllerType::builtin(std::size_t slot) {
 }
 
 ControllerType ControllerType::resolve(std::string_view spec, const fs::path& base) {
+  if (is_in_process_spec(spec)) {
+    const std::string_view name = spec.substr(kInProcessPrefix.size());
+    const auto& r = in_process_registry();
+    if (const auto it = r.find(name); it != r.end()) return it->second;
+    std::string known;
+    for (const auto& [n, t] : r) known += (known.empty() ? "" : ", ") + n;
+    throw ConfigError("no in-process controller named \"" + std::string(name) + "\" in this process" +
+                      (known.empty() ? std::string(" (none is registered)") : " (registered: " + known + ")"));
+  }
   if (!is_plugin_spec(spec)) {
     for (std::size_t i = 0; i < builtin_descriptors().size(); ++i) {
       if (spec == builtin_descriptors()[i]->name) return builtin(i);
@@ -195,12 +232,24 @@ std::string ControllerType::section() const {
 }
 
 std::string ControllerType::origin() const {
+  if (!host_.empty()) return host_;
   return is_plugin() ? "plugin " + std::string(d_->name) + " from " + library_.string()
                      : "built-in " + std::string(d_->name);
 }
 
 std::string ControllerType::canonical_spec() const {
+  if (!host_.empty()) return std::string(kInProcessPrefix) + d_->name;
   return is_plugin() ? std::string(kPluginPrefix) + library_.string() + "#" + d_->name : std::string(d_->name);
+}
+
+std::string ControllerType::code_identity() const {
+  if (!host_.empty()) return identity_;
+  if (library_.empty()) return {};
+  std::ifstream f(library_, std::ios::binary);
+  if (!f) throw ConfigError(library_.string() + ": cannot read the controller library");
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
 }
 
 std::vector<double> ControllerType::defaults() const {

@@ -112,6 +112,8 @@ PlantRun PlantExecutive::run(const PlantPacing& pacing) {
   runtime::DeadlinePacer* pacer = nullptr;
   if (const auto* d = std::get_if<Deadline>(&pacing)) pacer = d->pacer;
   const bool real_time = pacer != nullptr;
+  const InProcessPeer* peer = nullptr;
+  if (const auto* fast = std::get_if<AsFastAsPossible>(&pacing)) peer = fast->peer;
 
   PlantRun r;
   r.series.reserve(static_cast<std::size_t>(settings_.periods) + 1);
@@ -205,6 +207,7 @@ PlantRun PlantExecutive::run(const PlantPacing& pacing) {
     }
     if (period_start) {
       r.series.push_back(node_.record(target, applied));
+      latest_ = &r.series.back();  // reserved: stays valid
       if (telemetry_ != nullptr) {
         (void)telemetry_->offer(r.series.back());
         // Edges up to the middle of this period (the samples are on the period grid).
@@ -238,8 +241,13 @@ PlantRun PlantExecutive::run(const PlantPacing& pacing) {
       r.stopped_by_signal = true;
       stop = true;
     }
+    if (peer != nullptr && peer->wants_stop()) {
+      r.stopped_by_peer = true;
+      stop = true;
+    }
   }
   if (live_ != nullptr) live_->set_open(false);
+  latest_ = nullptr;  // r.series moves out
   if (telemetry_ != nullptr) {
     (void)telemetry_->offer(bridge::EventSample::make(integ.time_s(), hil_lcm::run_event_t::RUN_END, 0.0, ""));
   }

@@ -146,3 +146,8 @@ add_test(NAME export_mcap
   COMMAND ${HIL_CANTOOLS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_export_mcap.py $<TARGET_FILE:hil> ${HIL_SOURCE_DIR}
           ${CMAKE_CURRENT_BINARY_DIR}/export_mcap)
 set_tests_properties(export_mcap PROPERTIES LABELS integration TIMEOUT 300)
+
+add_executable(test_stepper test_stepper.cpp)
+target_compile_definitions(test_stepper PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")
+target_link_libraries(test_stepper PRIVATE hil_tools GTest::gtest_main hil_warnings)
+gtest_discover_tests(test_stepper PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

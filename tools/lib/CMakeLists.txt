@@ -3,6 +3,7 @@
 # tables and the telemetry-log reader.
 add_library(hil_tools STATIC
   src/offline.cpp
+  src/stepper.cpp
   src/open_loop.cpp
   src/realtime_run.cpp
   src/metrics.cpp

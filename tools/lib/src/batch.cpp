@@ -444,7 +444,7 @@ BatchContext::BatchContext(BatchSpec spec) : spec_(std::move(spec)) {
       ecu::check_controllers(ecu_.back(), type.is_plugin() ? &type : nullptr);
     }
     // A rebuilt plugin is another controller: its bytes are in the run keys.
-    controller_bytes.push_back(type.is_plugin() ? file_bytes(type.library()) : std::string());
+    controller_bytes.push_back(type.code_identity());
   }
   // What every run depends on besides its own settings.
   Hash common;

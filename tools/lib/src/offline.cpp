@@ -34,8 +34,8 @@ class EcuPeer final : public plant::InProcessPeer {
  public:
   EcuPeer(const ecu::EcuConfig& cfg, const plant::OperatingState& tractor, const ecu::ControllerType* plugin,
           const ecu::EcuNodeSettings& settings, bridge::CanBus& bus, bridge::TelemetryPublisher* pub,
-          const std::vector<bridge::FaultSpec>& faults)
-      : cfg_(cfg), tractor_(tractor), plugin_(plugin), settings_(settings), bus_(bus), pub_(pub) {
+          const std::vector<bridge::FaultSpec>& faults, const bool* stop)
+      : cfg_(cfg), tractor_(tractor), plugin_(plugin), settings_(settings), bus_(bus), pub_(pub), stop_(stop) {
     for (const auto& f : faults) {
       if (f.layer() == bridge::FaultLayer::kProcess && f.process == bridge::ProcessTarget::kEcud) down_.push_back(f);
     }
@@ -59,6 +59,7 @@ class EcuPeer final : public plant::InProcessPeer {
     if (!ecu_) ecu_ = std::make_unique<EcuInstance>(cfg_, tractor_, plugin_, settings_, bus_, now_ns, pub_);
     (void)ecu_->task.run_pending();
   }
+  [[nodiscard]] bool wants_stop() const noexcept override { return stop_ != nullptr && *stop_; }
   [[nodiscard]] std::uint64_t periods_in_safe() const {
     return ended_periods_in_safe_ + (ecu_ ? ecu_->node.counters().periods_in_safe : 0);
   }
@@ -80,6 +81,7 @@ class EcuPeer final : public plant::InProcessPeer {
   ecu::EcuNodeSettings settings_;
   bridge::CanBus& bus_;
   bridge::TelemetryPublisher* pub_;
+  const bool* stop_;
   std::vector<bridge::FaultSpec> down_;
   std::unique_ptr<EcuInstance> ecu_;
   std::uint64_t ended_periods_in_safe_ = 0;  // of the instances a kill ended
@@ -91,9 +93,16 @@ class EcuPeer final : public plant::InProcessPeer {
 OfflineRun run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig& ecu_cfg,
                        const plant::Scenario& scenario, const std::string& controller, const plant::Profile& profile,
                        std::uint64_t seed, bridge::TelemetrySink* telemetry, std::vector<bridge::TappedFrame>* tap) {
+  return run_offline(plant_cfg, ecu_cfg, scenario, ecu::ControllerType::resolve(controller), profile, seed, telemetry,
+                     tap);
+}
+
+OfflineRun run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig& ecu_cfg,
+                       const plant::Scenario& scenario, const ecu::ControllerType& type, const plant::Profile& profile,
+                       std::uint64_t seed, bridge::TelemetrySink* telemetry, std::vector<bridge::TappedFrame>* tap,
+                       OfflineObserver* observer) {
   plant::PlantAssembly assembly(plant_cfg, scenario, profile, seed);
   const plant::OperatingState ecu_tractor = ecu::nominal_tractor(ecu_cfg);
-  const auto type = ecu::ControllerType::resolve(controller);
   const ecu::ControllerType* plugin = type.is_plugin() ? &type : nullptr;
   const auto controller_id = ecu::controller_slot(type);
   plant::ExecutiveSettings es;
@@ -124,8 +133,9 @@ OfflineRun run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig
   bridge::CanBus& ecu_bus = faulty ? faulty_bus->ecu_endpoint() : bus.endpoint(1);
   EcuPeer peer(ecu_cfg, ecu_tractor, plugin,
                ecu::ecu_node_settings(ecu_cfg, ecu_tractor, controller_id, assembly.target_slip().value(0.0)), ecu_bus,
-               pub_ptr, scenario.faults);
+               pub_ptr, scenario.faults, observer != nullptr ? observer->stop : nullptr);
   plant::PlantExecutive exec(assembly, plant_bus, plant::PlantNodeSettings{}, es, pub_ptr);
+  if (observer != nullptr) observer->executive = &exec;
 
   OfflineRun r;
   r.controller = std::string(type.name());
@@ -135,6 +145,7 @@ OfflineRun run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig
   r.seed = seed;
   const double cpu0 = runtime::process_cpu_seconds();
   r.plant = exec.run(plant::AsFastAsPossible{&peer});
+  if (observer != nullptr) observer->executive = nullptr;
   r.cpu_s = runtime::process_cpu_seconds() - cpu0;
   r.ecu_periods_in_safe = peer.periods_in_safe();
   r.ecu_controller_faults = peer.controller_faults();

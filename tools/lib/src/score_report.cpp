@@ -309,7 +309,7 @@ void merge_score(const BatchContext& ctx, const fs::path& dir, MergedBatch& out)
     rows_json.push_back(Json{{"label", row.label},
                              {"controller", std::string(type.name())},
                              {"plugin", type.is_plugin()},
-                             {"library_fingerprint", type.is_plugin() ? fingerprint_of(type.library()) : ""},
+                             {"library_fingerprint", type.is_plugin() ? bytes_fingerprint(type.code_identity()) : ""},
                              {"ecu_config_fingerprint", fingerprint_of(row.ecu_config)}});
   }
   j["rows"] = rows_json;

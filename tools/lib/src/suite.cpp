@@ -48,21 +48,37 @@ void read_kpi_table(TomlReader& t, KpiValues& v, double max, const std::string& 
 
 }  // namespace
 
-std::string file_fingerprint(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw ConfigError(p.string() + ": cannot be read (" + std::strerror(errno) + ")");
-  std::uint64_t h = 0xcbf29ce484222325ULL;
-  char buf[65536];
-  while (in) {
-    in.read(buf, sizeof buf);
-    for (std::streamsize i = 0; i < in.gcount(); ++i) {
-      h ^= static_cast<unsigned char>(buf[i]);
-      h *= 0x100000001b3ULL;
-    }
+namespace {
+void fnv1a(std::uint64_t& h, const char* data, std::size_t n) noexcept {
+  for (std::size_t i = 0; i < n; ++i) {
+    h ^= static_cast<unsigned char>(data[i]);
+    h *= 0x100000001b3ULL;
   }
+}
+std::string hex(std::uint64_t h) {
   char out[24];
   std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(h));
   return out;
+}
+constexpr std::uint64_t kFnvOffset = 0xcbf29ce484222325ULL;
+}  // namespace
+
+std::string file_fingerprint(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw ConfigError(p.string() + ": cannot be read (" + std::strerror(errno) + ")");
+  std::uint64_t h = kFnvOffset;
+  char buf[65536];
+  while (in) {
+    in.read(buf, sizeof buf);
+    fnv1a(h, buf, static_cast<std::size_t>(in.gcount()));
+  }
+  return hex(h);
+}
+
+std::string bytes_fingerprint(std::string_view bytes) {
+  std::uint64_t h = kFnvOffset;
+  fnv1a(h, bytes.data(), bytes.size());
+  return hex(h);
 }
 
 const Suite::Split& Suite::split(const std::string& which) const {

@@ -21,6 +21,9 @@
 namespace hil::ecu {
 
 inline constexpr std::string_view kPluginPrefix = "plugin:";
+// A controller that lives in this process, registered by its host (the Python package's
+// controllers written in Python): "inprocess:NAME" (register_in_process_controller).
+inline constexpr std::string_view kInProcessPrefix = "inprocess:";
 
 // The built-in controllers' descriptors, in ControllerId order (smc, fuzzy-pid, pid).
 [[nodiscard]] std::span<const hil_controller_descriptor* const> builtin_descriptors() noexcept;
@@ -42,10 +45,14 @@ class ControllerType {
   [[nodiscard]] std::string_view name() const noexcept { return d_->name; }
   // Its section in ecu.toml and the prefix of its parameters' names: the name with '-' as '_'.
   [[nodiscard]] std::string section() const;
-  [[nodiscard]] bool is_plugin() const noexcept { return !library_.empty(); }
-  // The library (absolute), empty for a built-in.
+  // Not a built-in: a library's controller or an in-process one (either runs in the plugin slot).
+  [[nodiscard]] bool is_plugin() const noexcept { return !library_.empty() || !host_.empty(); }
+  // The library (absolute), empty for a built-in or an in-process controller.
   [[nodiscard]] const std::filesystem::path& library() const noexcept { return library_; }
-  // "built-in smc" or "plugin my-pi from /abs/path.so" (for messages).
+  // What the code of a non-built-in is, for run keys and score reports: the library's bytes, or
+  // what its host registered (e.g. a Python class's source); empty for a built-in.
+  [[nodiscard]] std::string code_identity() const;
+  // "built-in smc", "plugin my-pi from /abs/path.so" or "<host's origin>" (for messages).
   [[nodiscard]] std::string origin() const;
   // The spec with an absolute library path ("plugin:/abs/x.so#name"): what a child process or a
   // run key is given.
@@ -56,15 +63,29 @@ class ControllerType {
   [[nodiscard]] int param_index(std::string_view name) const noexcept;
 
  private:
+  friend void register_in_process_controller(const hil_controller_descriptor*, std::shared_ptr<void>, std::string,
+                                             std::string);
   ControllerType(std::shared_ptr<void> lib, const hil_controller_descriptor* d, std::filesystem::path library)
       : lib_(std::move(lib)), d_(d), library_(std::move(library)) {}
-  std::shared_ptr<void> lib_;  // dlclose at the last copy's end
+  std::shared_ptr<void> lib_;  // dlclose at the last copy's end (in process: what the descriptor needs)
   const hil_controller_descriptor* d_;
   std::filesystem::path library_;
+  std::string host_;      // in process: its origin ("python class pkg.Pid from /abs/pid.py")
+  std::string identity_;  // in process: what its code is (code_identity)
 };
+
+// Registers a controller that lives in this process under its descriptor's name, replacing one
+// of that name: resolve("inprocess:NAME") gives it from then on (in this process and in the
+// children a batch forks). The descriptor is validated (ConfigError naming `origin`); `keep`
+// holds what it points into. `identity` changes whenever its code does (run keys: a batch's
+// resume runs a changed controller again). Configure time; not thread-safe against resolve().
+void register_in_process_controller(const hil_controller_descriptor* d, std::shared_ptr<void> keep, std::string origin,
+                                    std::string identity);
 
 // True if `spec` names a plugin ("plugin:...").
 [[nodiscard]] bool is_plugin_spec(std::string_view spec) noexcept;
+// True if `spec` names an in-process controller ("inprocess:...").
+[[nodiscard]] bool is_in_process_spec(std::string_view spec) noexcept;
 
 // Why the ECU stopped trusting its controller (ControllerFault), in telemetry as this number.
 enum class ControllerFaultCause : std::uint8_t {

@@ -46,6 +46,9 @@ class InProcessPeer {
  public:
   virtual ~InProcessPeer() = default;
   virtual void run_pending(std::int64_t now_ns) noexcept = 0;
+  // True once the peer's owner wants the run to end early (checked after each tick, as a stop
+  // signal is): a step API abandoning an episode.
+  [[nodiscard]] virtual bool wants_stop() const noexcept { return false; }
 };
 
 struct AsFastAsPossible {
@@ -89,6 +92,7 @@ struct PlantRun {
   double simulated_s = 0.0;
   bool stopped_by_policy = false;             // real time: the overrun policy ended the run
   bool stopped_by_signal = false;             // SIGINT / SIGTERM
+  bool stopped_by_peer = false;               // offline: the in-process peer asked (wants_stop)
   std::optional<runtime::TickTiming> timing;  // real time only
 };
 
@@ -108,6 +112,10 @@ class PlantExecutive {
 
   // Runs the scenario from the present state to its end (or a stop) with the given pacing.
   [[nodiscard]] PlantRun run(const PlantPacing& pacing);
+
+  // During run(): the newest period's plant record (the series' last row), null before the
+  // first. For an in-process peer that looks at the plant's truth between periods.
+  [[nodiscard]] const hil_lcm::plant_state_t* latest_record() const noexcept { return latest_; }
 
   [[nodiscard]] PlantNode& node() noexcept { return node_; }
   [[nodiscard]] const SensorSuite& sensors() const noexcept { return sensors_; }
@@ -130,7 +138,8 @@ class PlantExecutive {
   LatencyModel latency_;
   IoFaults io_faults_;  // the scenario's sensor and valve faults, and the live ones
   LiveFaultSlot* live_ = nullptr;
-  bool ecu_answered_last_ = true;  // lockstep: the last period was answered (the ECU is alive)
+  const hil_lcm::plant_state_t* latest_ = nullptr;  // into the reserved series of run()
+  bool ecu_answered_last_ = true;                   // lockstep: the last period was answered (the ECU is alive)
   // Outside real time, a period's commands and valve voltages, applied ahead at its start (sized
   // at construction): what the integrator holds and for how long.
   std::vector<AppliedCommand> applied_;

@@ -10,6 +10,7 @@
 #include "hil/bridge/fault_bus.hpp"
 #include "hil/bridge/telemetry.hpp"
 #include "hil/ecu/config.hpp"
+#include "hil/ecu/controller_abi.hpp"
 #include "hil/ecu/node.hpp"
 #include "hil/plant/config.hpp"
 #include "hil/plant/executive.hpp"
@@ -48,5 +49,21 @@ struct OfflineRun {
                                      const plant::Profile& profile, std::uint64_t seed,
                                      bridge::TelemetrySink* telemetry = nullptr,
                                      std::vector<bridge::TappedFrame>* tap = nullptr);
+
+// What a caller that drives a run from inside (the step API, stepper.hpp) sees of it while it
+// runs: the executive (its newest plant record) from the start of the run on, and a flag that
+// ends the run at the next tick (OfflineRun.plant.stopped_by_peer).
+struct OfflineObserver {
+  const plant::PlantExecutive* executive = nullptr;  // set by run_offline before the first period
+  const bool* stop = nullptr;                        // may be null
+};
+
+// The same with the controller already resolved (an in-process one included).
+[[nodiscard]] OfflineRun run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig& ecu_cfg,
+                                     const plant::Scenario& scenario, const ecu::ControllerType& type,
+                                     const plant::Profile& profile, std::uint64_t seed,
+                                     bridge::TelemetrySink* telemetry = nullptr,
+                                     std::vector<bridge::TappedFrame>* tap = nullptr,
+                                     OfflineObserver* observer = nullptr);
 
 }  // namespace hil::tools

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "hil/tools/kpis.hpp"
@@ -55,5 +56,7 @@ struct Suite {
 
 // FNV-1a 64 of a file's bytes, as 16 hex digits (a fingerprint, not a security measure).
 [[nodiscard]] std::string file_fingerprint(const std::filesystem::path& p);
+// The same of bytes in memory (file_fingerprint(p) == bytes_fingerprint(p's bytes)).
+[[nodiscard]] std::string bytes_fingerprint(std::string_view bytes);
 
 }  // namespace hil::tools
