@@ -14,6 +14,11 @@ option(HIL_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" O
 option(HIL_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(HIL_FUZZ "Build the libFuzzer targets of test/fuzz (clang; scripts/fuzz.sh)" OFF)
 option(HIL_UNITY_BUILD "Compile the hil command line as one translation unit (faster on 2 cores)" ON)
+option(HIL_PYTHON "Build the Python package's extension module (pip install . turns it on)" OFF)
+if(HIL_PYTHON)
+  # The libraries go into a shared module.
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 include(cmake/Warnings.cmake)
 
@@ -43,6 +48,9 @@ add_subdirectory(bridge)
 add_subdirectory(plant)
 add_subdirectory(ecu)
 add_subdirectory(tools)
+if(HIL_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(HIL_BUILD_TESTS)
   enable_testing()

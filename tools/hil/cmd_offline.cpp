@@ -48,14 +48,10 @@ void add_offline_command(CLI::App& app) {
     if (!o->lcm_log.empty()) sink = std::make_unique<bridge::LcmLogSink>(o->lcm_log);
     if (!o->lcm_url.empty()) sink = std::make_unique<bridge::LcmPublishSink>(o->lcm_url, o->publish_rate);
     const auto r = tools::run_offline(plant_cfg, ecu_cfg, scenario, o->controller, profile, o->bench.seed, sink.get());
-    const auto m =
-        tools::compute_metrics(r.plant.series, r.plant.soil_edges, r.plant.target_edges, tools::MetricsSettings{});
+    const auto m = tools::offline_metrics(r);
     if (!o->csv.empty()) bridge::write_plant_records(o->csv, r.plant.series);
     if (o->json) {
-      auto json = tools::metrics_json(m, r.controller, r.scenario);
-      json["profile"] = r.profile;
-      json["seed"] = r.seed;
-      std::printf("%s\n", json.dump().c_str());
+      std::printf("%s\n", tools::offline_metrics_json(r, m).dump().c_str());
     } else {
       tools::print_metrics_table(stdout, {{r.controller, m}});
     }

@@ -77,10 +77,15 @@ std::string file_bytes(const fs::path& p) {
 }
 
 // This hil binary: a result of another build is stale (the model or a controller may differ).
+fs::path& build_binary() {
+  static fs::path p;
+  return p;
+}
+
 const std::string& build_id() {
   static const std::string id = [] {
     Hash h;
-    h.add(file_bytes(runtime::self_executable()));
+    h.add(file_bytes(build_binary().empty() ? runtime::self_executable() : build_binary()));
     return h.hex();
   }();
   return id;
@@ -506,6 +511,8 @@ BatchContext::BatchContext(BatchSpec spec) : spec_(std::move(spec)) {
 const ecu::EcuConfig& BatchContext::ecu_config(const BatchRun& run) const {
   return ecu_.at(run.row * points_ + run.point);
 }
+
+void use_build_identity(const fs::path& binary) { build_binary() = binary; }
 
 fs::path run_folder(const fs::path& dir, const BatchRun& run) { return dir / "runs" / run.id; }
 

@@ -164,4 +164,15 @@ OfflineRun run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig
   return r;
 }
 
+Metrics offline_metrics(const OfflineRun& r) {
+  return compute_metrics(r.plant.series, r.plant.soil_edges, r.plant.target_edges, MetricsSettings{});
+}
+
+runtime::Json offline_metrics_json(const OfflineRun& r, const Metrics& m) {
+  auto json = metrics_json(m, r.controller, r.scenario);
+  json["profile"] = r.profile;
+  json["seed"] = r.seed;
+  return json;
+}
+
 }  // namespace hil::tools

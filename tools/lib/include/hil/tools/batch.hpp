@@ -143,6 +143,10 @@ class BatchContext {
   std::vector<std::string> keys_;
 };
 
+// The binary whose bytes are part of every run key: by default this program's executable; a
+// host that carries the batch code in a library (the Python package's module) names that file.
+void use_build_identity(const std::filesystem::path& binary);
+
 // The folder of a run's outputs.
 [[nodiscard]] std::filesystem::path run_folder(const std::filesystem::path& dir, const BatchRun& run);
 

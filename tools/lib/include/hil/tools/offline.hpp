@@ -16,6 +16,8 @@
 #include "hil/plant/executive.hpp"
 #include "hil/plant/profile.hpp"
 #include "hil/plant/scenario.hpp"
+#include "hil/runtime/json.hpp"
+#include "hil/tools/metrics.hpp"
 
 namespace hil::tools {
 
@@ -65,5 +67,10 @@ struct OfflineObserver {
                                      bridge::TelemetrySink* telemetry = nullptr,
                                      std::vector<bridge::TappedFrame>* tap = nullptr,
                                      OfflineObserver* observer = nullptr);
+
+// The run's metrics with the default settings (hil offline's), and hil offline --json's object:
+// those metrics, the controller, scenario, profile and seed (the Python package returns the same).
+[[nodiscard]] Metrics offline_metrics(const OfflineRun& r);
+[[nodiscard]] runtime::Json offline_metrics_json(const OfflineRun& r, const Metrics& m);
 
 }  // namespace hil::tools
