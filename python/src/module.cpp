@@ -3,11 +3,6 @@
 // readers, the offline closed loop with its records as numpy arrays, the step API
 // (tools/stepper.hpp), controllers written in Python as in-process descriptors of the controller
 // ABI, and batches (the C++ pool). docs/python.md.
-#include <pybind11/numpy.h>
-#include <pybind11/pybind11.h>
-#include <pybind11/stl.h>
-#include <pybind11/stl/filesystem.h>
-
 #include <array>
 #include <cstring>
 #include <memory>
@@ -16,6 +11,11 @@
 #include <string>
 #include <utility>
 #include <vector>
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
 
 #include "hil/bridge/records.hpp"
 #include "hil/bridge/telemetry.hpp"
@@ -89,17 +89,15 @@ class MemorySink final : public bridge::TelemetrySink {
   std::vector<bridge::EventSample> events;
 };
 
-py::object json_to_python(const runtime::Json& j) {
-  return py::module_::import("json").attr("loads")(j.dump());
-}
+py::object json_to_python(const runtime::Json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
 
 // ---- the controller ABI's types as Python sees them ----------------------------------------
 
 // hil_controller_inputs' fields, in order (the step API's observation vector).
 constexpr std::array<const char*, 15> kInputFields{
-    "time_s",         "period_s",     "target_slip",      "ecu_state",        "period",
-    "slip",           "ground_speed_mps", "theoretical_speed_mps", "depth_m", "stroke_m",
-    "pressure_Pa",    "draft_N",      "vertical_force_N", "drive_force_N",    "rear_axle_load_N"};
+    "time_s",      "period_s",         "target_slip",           "ecu_state",     "period",
+    "slip",        "ground_speed_mps", "theoretical_speed_mps", "depth_m",       "stroke_m",
+    "pressure_Pa", "draft_N",          "vertical_force_N",      "drive_force_N", "rear_axle_load_N"};
 
 void inputs_to(const hil_controller_inputs& in, double* p) noexcept {
   p[0] = in.time_s;
@@ -120,16 +118,17 @@ void inputs_to(const hil_controller_inputs& in, double* p) noexcept {
 }
 
 // hil_calibration's fields by name (what a Python controller's constructor gets).
-#define HIL_CALIBRATION_FIELDS(X)                                                                         \
-  X(period_s) X(valve_min_V) X(valve_max_V) X(valve_neutral_V) X(lift_open_V) X(lift_second_offset_V)    \
-  X(lift_gain_per_V) X(lift_break_ratio) X(lower_open_V) X(lower_second_offset_V) X(lower_gain_per_V)     \
-  X(lower_break_ratio) X(flow_unit_m3_per_s) X(zero_band_V) X(depth_gain) X(nominal_stroke_m)             \
-  X(nominal_depth_m) X(plough_width_m) X(piston_area_m2) X(leakage_m3_per_s_Pa) X(lift_pressure_drop_Pa) \
-  X(return_pressure_Pa) X(oil_density_kg_per_m3) X(vertical_to_horizontal_ratio)                        \
-  X(draft_to_cylinder_ratio) X(soil_k_N_per_m2) X(tractor_mass_kg) X(plough_mass_kg) X(gravity_mps2)   \
-  X(rolling_radius_m) X(wheelbase_m) X(operating_slip) X(operating_speed_mps) X(operating_depth_m)        \
-  X(max_slip) X(smc_k0_N) X(smc_k1_per_speed_kg) X(smc_k2_Ns_per_m) X(smc_k3) X(smc_k4) X(smc_k5)        \
-  X(smc_k6) X(smc_k7) X(hitch_force_per_draft)
+#define HIL_CALIBRATION_FIELDS(X)                                                                                     \
+  X(period_s)                                                                                                         \
+  X(valve_min_V) X(valve_max_V) X(valve_neutral_V) X(lift_open_V) X(lift_second_offset_V) X(lift_gain_per_V)          \
+      X(lift_break_ratio) X(lower_open_V) X(lower_second_offset_V) X(lower_gain_per_V) X(lower_break_ratio)           \
+          X(flow_unit_m3_per_s) X(zero_band_V) X(depth_gain) X(nominal_stroke_m) X(nominal_depth_m) X(plough_width_m) \
+              X(piston_area_m2) X(leakage_m3_per_s_Pa) X(lift_pressure_drop_Pa) X(return_pressure_Pa)                 \
+                  X(oil_density_kg_per_m3) X(vertical_to_horizontal_ratio) X(draft_to_cylinder_ratio)                 \
+                      X(soil_k_N_per_m2) X(tractor_mass_kg) X(plough_mass_kg) X(gravity_mps2) X(rolling_radius_m)     \
+                          X(wheelbase_m) X(operating_slip) X(operating_speed_mps) X(operating_depth_m) X(max_slip)    \
+                              X(smc_k0_N) X(smc_k1_per_speed_kg) X(smc_k2_Ns_per_m) X(smc_k3) X(smc_k4) X(smc_k5)     \
+                                  X(smc_k6) X(smc_k7) X(hitch_force_per_draft)
 
 py::dict calibration_dict(const hil_calibration& c) {
   py::dict d;
@@ -271,7 +270,8 @@ std::string register_python_controller(py::object cls, const std::string& name, 
   s->description = description;
   s->command_unit = command_unit;
   for (const auto& t : params) {
-    if (t.size() != 7) throw runtime::ConfigError(origin + ": a parameter is (name, unit, min, max, default, description, flags)");
+    if (t.size() != 7)
+      throw runtime::ConfigError(origin + ": a parameter is (name, unit, min, max, default, description, flags)");
     s->param_names.push_back(t[0].cast<std::string>());
     s->param_units.push_back(t[1].cast<std::string>());
     s->param_descriptions.push_back(t[5].cast<std::string>());
@@ -415,12 +415,15 @@ PYBIND11_MODULE(_core, m) {
   m.doc() = "The tractor slip-control HIL bench's C++ libraries (use the tractor_slip_hil package)";
   py::register_exception<runtime::ConfigError>(m, "ConfigError", PyExc_ValueError);
   py::register_exception<runtime::OutputError>(m, "OutputError", PyExc_OSError);
-  tools::use_build_identity(py::module_::import("os").attr("path").attr("abspath")(m.attr("__file__")).cast<std::string>());
+  tools::use_build_identity(
+      py::module_::import("os").attr("path").attr("abspath")(m.attr("__file__")).cast<std::string>());
 
   m.def("default_config_dir", &runtime::default_config_dir);
 
   py::class_<plant::PlantConfig>(m, "PlantConfig");
-  py::class_<ecu::EcuConfig>(m, "EcuConfig").def_property_readonly("path", [](const ecu::EcuConfig& c) { return c.path; });
+  py::class_<ecu::EcuConfig>(m, "EcuConfig").def_property_readonly("path", [](const ecu::EcuConfig& c) {
+    return c.path;
+  });
   py::class_<plant::Scenario>(m, "Scenario")
       .def_readonly("name", &plant::Scenario::name)
       .def_readonly("description", &plant::Scenario::description)
@@ -438,7 +441,8 @@ PYBIND11_MODULE(_core, m) {
       },
       py::arg("path"), py::arg("overrides") = std::vector<std::pair<std::string, double>>{});
   m.def("load_scenario", [](const fs::path& p) { return plant::load_scenario(p); });
-  m.def("load_profile", [](const std::string& name_or_path) { return plant::load_profile(plant::profile_path(name_or_path)); });
+  m.def("load_profile",
+        [](const std::string& name_or_path) { return plant::load_profile(plant::profile_path(name_or_path)); });
 
   m.def("run_offline", &run_offline, py::arg("plant"), py::arg("ecu"), py::arg("scenario"), py::arg("controller"),
         py::arg("profile"), py::arg("seed"));

@@ -119,6 +119,7 @@ def run_batch(
     Returns {"total", "reused", "ran", "failures", "table" (the sweep table as text), "summary"
     (sweep.json: per row, grid point and scenario the means over the seeds)}."""
     lines = [
+        'report = "sweep"',
         f"profile = {_toml_string(str(profile))}",
         f"seed_first = {int(seed_first)}",
         f"seeds = {int(seeds)}",
