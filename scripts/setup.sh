@@ -59,6 +59,18 @@ setup_venv() {
   fi
 }
 
+# The Python package (docs/python.md) as a user installs it: a fresh virtual environment and
+# `pip install ".[test]"` (scikit-build-core and pybind11 in pip's build environment; numpy,
+# gymnasium and pytest from PyPI). Its CMake build folder is build/python/<wheel tag>: a second
+# install rebuilds only what changed. scripts/test.sh calls this.
+setup_python_package() {
+  local venv="$BUILD_DIR/venv-package"
+  rm -rf "$venv"
+  /usr/bin/python3 -m venv "$venv"
+  log "installing the Python package into $venv (pip install \".[test]\")"
+  (cd "$ROOT" && CMAKE_BUILD_PARALLEL_LEVEL="$(nproc)" "$venv/bin/pip" install -q --disable-pip-version-check ".[test]")
+}
+
 configure_and_build() {
   local werror="${HIL_WERROR:-$([ "${CI:-}" = true ] && echo ON || echo OFF)}"
   log "configuring $BUILD_DIR (HIL_WERROR=$werror ${HIL_EXTRA_CMAKE_ARGS:-})"

@@ -4,9 +4,10 @@
 #   2. the lint: clang-format and clang-tidy with no finding (scripts/lint.sh),
 #   3. the same unit tests in an AddressSanitizer + UBSan build,
 #   4. the fuzzers (scripts/fuzz.sh): each libFuzzer target for HIL_FUZZ_SECONDS (60) from its corpus,
-#   5. the hil tests on the UDP multicast bus, on this host's kernel, inside a private network
+#   5. the Python package: a fresh virtual environment, pip install ".[test]", pytest (python/tests),
+#   6. the hil tests on the UDP multicast bus, on this host's kernel, inside a private network
 #      namespace (test/netns_run.sh; root), with real-time figures at the 1 ms tick,
-#   6. the hil tests (real SocketCAN on vcan0): on the host if it has vcan0, else inside the CAN
+#   7. the hil tests (real SocketCAN on vcan0): on the host if it has vcan0, else inside the CAN
 #      guest (../shared/tools/canvm), else reported as SKIPPED.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -39,6 +40,10 @@ ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
 
 stage "fuzzing (libFuzzer, ${HIL_FUZZ_SECONDS:-60} s per target)"
 "$ROOT/scripts/fuzz.sh"
+
+stage "the Python package: a fresh venv, pip install \".[test]\", pytest"
+setup_python_package
+HIL_BIN="$BUILD_DIR/tools/hil/hil" "$BUILD_DIR/venv-package/bin/python" -m pytest -q -p no:cacheprovider "$ROOT/python/tests"
 
 stage "hil tests on the UDP bus (a private network namespace on this host)"
 ctest --test-dir "$BUILD_DIR" -L hil-udp -V

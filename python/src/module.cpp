@@ -9,6 +9,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -118,17 +119,18 @@ void inputs_to(const hil_controller_inputs& in, double* p) noexcept {
 }
 
 // hil_calibration's fields by name (what a Python controller's constructor gets).
-#define HIL_CALIBRATION_FIELDS(X)                                                                                     \
-  X(period_s)                                                                                                         \
-  X(valve_min_V) X(valve_max_V) X(valve_neutral_V) X(lift_open_V) X(lift_second_offset_V) X(lift_gain_per_V)          \
-      X(lift_break_ratio) X(lower_open_V) X(lower_second_offset_V) X(lower_gain_per_V) X(lower_break_ratio)           \
-          X(flow_unit_m3_per_s) X(zero_band_V) X(depth_gain) X(nominal_stroke_m) X(nominal_depth_m) X(plough_width_m) \
-              X(piston_area_m2) X(leakage_m3_per_s_Pa) X(lift_pressure_drop_Pa) X(return_pressure_Pa)                 \
-                  X(oil_density_kg_per_m3) X(vertical_to_horizontal_ratio) X(draft_to_cylinder_ratio)                 \
-                      X(soil_k_N_per_m2) X(tractor_mass_kg) X(plough_mass_kg) X(gravity_mps2) X(rolling_radius_m)     \
-                          X(wheelbase_m) X(operating_slip) X(operating_speed_mps) X(operating_depth_m) X(max_slip)    \
-                              X(smc_k0_N) X(smc_k1_per_speed_kg) X(smc_k2_Ns_per_m) X(smc_k3) X(smc_k4) X(smc_k5)     \
-                                  X(smc_k6) X(smc_k7) X(hitch_force_per_draft)
+#define HIL_CALIBRATION_FIELDS(X)                                                                                    \
+  X(period_s)                                                                                                        \
+  X(valve_min_V)                                                                                                     \
+  X(valve_max_V) X(valve_neutral_V) X(lift_open_V) X(lift_second_offset_V) X(lift_gain_per_V) X(lift_break_ratio)    \
+      X(lower_open_V) X(lower_second_offset_V) X(lower_gain_per_V) X(lower_break_ratio) X(flow_unit_m3_per_s)        \
+          X(zero_band_V) X(depth_gain) X(nominal_stroke_m) X(nominal_depth_m) X(plough_width_m) X(piston_area_m2)    \
+              X(leakage_m3_per_s_Pa) X(lift_pressure_drop_Pa) X(return_pressure_Pa) X(oil_density_kg_per_m3)         \
+                  X(vertical_to_horizontal_ratio) X(draft_to_cylinder_ratio) X(soil_k_N_per_m2) X(tractor_mass_kg)   \
+                      X(plough_mass_kg) X(gravity_mps2) X(rolling_radius_m) X(wheelbase_m) X(operating_slip)         \
+                          X(operating_speed_mps) X(operating_depth_m) X(max_slip) X(smc_k0_N) X(smc_k1_per_speed_kg) \
+                              X(smc_k2_Ns_per_m) X(smc_k3) X(smc_k4) X(smc_k5) X(smc_k6) X(smc_k7)                   \
+                                  X(hitch_force_per_draft)
 
 py::dict calibration_dict(const hil_calibration& c) {
   py::dict d;
@@ -379,8 +381,7 @@ py::dict run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig& 
 
 // ---- batches -------------------------------------------------------------------------------
 
-py::dict run_batch(const fs::path& batch_file, const fs::path& dir, int jobs, bool quiet) {
-  auto spec = tools::load_batch(batch_file);
+py::dict execute_batch(tools::BatchSpec spec, const fs::path& dir, int jobs, bool quiet) {
   tools::init_batch_folder(dir, spec);
   const tools::BatchContext ctx(std::move(spec));
   std::vector<std::size_t> all(ctx.runs().size());
@@ -407,6 +408,21 @@ py::dict run_batch(const fs::path& batch_file, const fs::path& dir, int jobs, bo
     d["summary"] = json_to_python(merged.summary);
   }
   return d;
+}
+
+py::dict run_batch(const fs::path& batch_file, const fs::path& dir, int jobs, bool quiet) {
+  return execute_batch(tools::load_batch(batch_file), dir, jobs, quiet);
+}
+
+// rows: (label, controller spec, ECU file).
+py::dict run_score(const fs::path& suite, const std::string& split, std::uint64_t seeds,
+                   const std::vector<std::tuple<std::string, std::string, fs::path>>& rows, const fs::path& dir,
+                   int jobs, bool quiet) {
+  std::vector<tools::BatchSpec::Row> r;
+  for (const auto& [label, spec, ecu] : rows) {
+    r.push_back({label, ecu::ControllerType::resolve(spec).canonical_spec(), fs::absolute(ecu).lexically_normal()});
+  }
+  return execute_batch(tools::score_batch(suite, split, seeds, std::move(r)), dir, jobs, quiet);
 }
 
 }  // namespace
@@ -447,6 +463,8 @@ PYBIND11_MODULE(_core, m) {
   m.def("run_offline", &run_offline, py::arg("plant"), py::arg("ecu"), py::arg("scenario"), py::arg("controller"),
         py::arg("profile"), py::arg("seed"));
   m.def("run_batch", &run_batch, py::arg("batch_file"), py::arg("dir"), py::arg("jobs"), py::arg("quiet"));
+  m.def("run_score", &run_score, py::arg("suite"), py::arg("split"), py::arg("seeds"), py::arg("rows"), py::arg("dir"),
+        py::arg("jobs"), py::arg("quiet"));
   m.def("register_python_controller", &register_python_controller);
   m.def("resolve_controller", [](const std::string& spec) {
     const auto t = ecu::ControllerType::resolve(spec);

@@ -135,6 +135,18 @@ def test_a_batch_with_a_python_row_runs_on_the_pool_and_resumes(tmp_path):
     assert f"{sum(mads) / 2:.4f}" in first["table"]
 
 
+def test_a_python_controller_is_scored_by_the_benchmark_as_a_cpp_one(tmp_path):
+    out = tsh.score({"python_pid": tsh.PythonPid, "pid": "pid"}, seeds=1, jobs=2, dir=tmp_path / "score")
+    assert out["failures"] == [] and out["ran"] > 0
+    rows = {r["label"]: r for r in out["summary"]["rows"]}
+    assert rows["python_pid"]["controller"] == "python-pid" and rows["python_pid"]["plugin"]
+    assert rows["python_pid"]["library_fingerprint"]  # the Python module's source, fingerprinted
+    assert (tmp_path / "score" / "score.json").is_file()
+    assert "| python_pid |" in out["table"] and "| pid |" in out["table"]
+    overall = out["summary"]["overall"]
+    assert abs(overall["python_pid"]["score"] - overall["pid"]["score"]) < 1.0  # the same law
+
+
 def test_the_stepper_driven_by_a_controller_is_that_controllers_offline_run():
     stepper = tsh.Stepper(SCENARIO, profile="bench")
     pid = tsh.PythonPid({p.name: p.default for p in tsh.PythonPid.params}, stepper.calibration)

@@ -33,6 +33,7 @@ from .bench import (  # noqa: E402
     load_scenario,
     run,
     run_batch,
+    score,
 )
 from .controllers import Controller, Param, PythonPid  # noqa: E402
 from .stepper import Stepper  # noqa: E402
@@ -56,6 +57,7 @@ __all__ = [
     "load_profile",
     "run",
     "run_batch",
+    "score",
     "PLANT_FIELDS",
     "ECU_FIELDS",
     "INPUT_FIELDS",

@@ -148,3 +148,29 @@ def run_batch(
     result = _core.run_batch(spec_file, out, int(jobs), bool(quiet))
     result["dir"] = str(out)
     return result
+
+
+def score(
+    rows: Mapping[str, Any],
+    *,
+    split: str = "test",
+    seeds: int = 0,
+    suite: PathLike | None = None,
+    ecu: PathLike | None = None,
+    dir: PathLike | None = None,
+    jobs: int = 0,
+    quiet: bool = True,
+) -> dict[str, Any]:
+    """The benchmark (`hil score`, docs/benchmark.md): every run of the suite's families for
+    `rows` ({label: controller}, a Controller subclass included) and the suite's reference, on
+    the seeds of `split` (`seeds` > 0: only its first N: a quick look, not a reported score).
+    Writes score.json, score.md, score.html into `dir` (resumable) and returns
+    {"table" (the scorecard as text), "summary" (score.json's object), "ran", "reused", ...}."""
+    suite_dir = Path(suite) if suite is not None else config_dir() / "benchmark" / "v1"
+    ecu_file = Path(ecu).resolve() if ecu is not None else config_dir() / "ecu.toml"
+    out = Path(dir) if dir is not None else Path(tempfile.mkdtemp(prefix="tsh-score-"))
+    out.mkdir(parents=True, exist_ok=True)
+    spec_rows = [(label, controller_spec(c), str(ecu_file)) for label, c in rows.items()]
+    result = _core.run_score(suite_dir, split, int(seeds), spec_rows, out, int(jobs), bool(quiet))
+    result["dir"] = str(out)
+    return result
