@@ -38,10 +38,11 @@ def main():
     plant, ecu = tsh.load_plant(), tsh.load_ecu()
     scenario, profile = tsh.load_scenario(SCENARIO), tsh.load_profile(a.profile)
 
-    def builtin():
-        return tsh.run(scenario, "pid", profile=profile, seed=a.seed, plant=plant, ecu=ecu)
-
-    t_builtin, ref = median_wall(builtin, a.repeat)
+    # The ECU's records of the reference run: the PID's voltages. The timed runs keep no ECU
+    # records (nor does the stepper): the same work on both sides.
+    ref = tsh.run(scenario, "pid", profile=profile, seed=a.seed, plant=plant, ecu=ecu)
+    t_builtin, _ = median_wall(
+        lambda: tsh.run(scenario, "pid", profile=profile, seed=a.seed, plant=plant, ecu=ecu, ecu_records=False), a.repeat)
     periods = len(ref.plant["t_s"])
     # The PID's valve voltage in each ECU period (ECU records are per period, counted from 1).
     voltage = dict(zip(ref.ecu["period"].tolist(), ref.ecu["valve_V"].tolist()))
@@ -61,7 +62,8 @@ def main():
     t_replay, steps = median_wall(replay, a.repeat)
     same = np.array_equal(stepper.result().plant["slip"], ref.plant["slip"])
     t_python, py = median_wall(
-        lambda: tsh.run(scenario, tsh.PythonPid, profile=profile, seed=a.seed, plant=plant, ecu=ecu), a.repeat)
+        lambda: tsh.run(scenario, tsh.PythonPid, profile=profile, seed=a.seed, plant=plant, ecu=ecu, ecu_records=False),
+        a.repeat)
 
     print(f"{SCENARIO}, profile {a.profile}, seed {a.seed}: {periods} control periods, {steps} controller steps; "
           f"medians of {a.repeat}")

@@ -365,15 +365,18 @@ py::dict run_dict(const tools::OfflineRun& r, const MemorySink& sink) {
   return d;
 }
 
+// `telemetry`: keep the ECU's records and the run's events (a publisher thread encodes them);
+// without, only the plant's series (faster: a sweep that needs the metrics only).
 py::dict run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig& ecu_cfg, const plant::Scenario& sc,
-                     const std::string& controller, const plant::Profile& profile, std::uint64_t seed) {
+                     const std::string& controller, const plant::Profile& profile, std::uint64_t seed,
+                     bool telemetry) {
   const auto type = ecu::ControllerType::resolve(controller);
   MemorySink sink;
   std::optional<tools::OfflineRun> r;
   clear_python_errors();
   {
     py::gil_scoped_release nogil;
-    r.emplace(tools::run_offline(plant_cfg, ecu_cfg, sc, type, profile, seed, &sink));
+    r.emplace(tools::run_offline(plant_cfg, ecu_cfg, sc, type, profile, seed, telemetry ? &sink : nullptr));
   }
   raise_python_errors();
   return run_dict(*r, sink);
@@ -461,7 +464,7 @@ PYBIND11_MODULE(_core, m) {
         [](const std::string& name_or_path) { return plant::load_profile(plant::profile_path(name_or_path)); });
 
   m.def("run_offline", &run_offline, py::arg("plant"), py::arg("ecu"), py::arg("scenario"), py::arg("controller"),
-        py::arg("profile"), py::arg("seed"));
+        py::arg("profile"), py::arg("seed"), py::arg("telemetry") = true);
   m.def("run_batch", &run_batch, py::arg("batch_file"), py::arg("dir"), py::arg("jobs"), py::arg("quiet"));
   m.def("run_score", &run_score, py::arg("suite"), py::arg("split"), py::arg("seeds"), py::arg("rows"), py::arg("dir"),
         py::arg("jobs"), py::arg("quiet"));

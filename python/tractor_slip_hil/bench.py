@@ -80,17 +80,20 @@ def run(
     seed: int = 1,
     plant: Any = None,
     ecu: Any = None,
+    ecu_records: bool = True,
 ) -> Run:
     """One offline closed-loop run, as `hil offline --scenario S --controller C --profile P --seed N`.
 
     scenario: a name in config/scenarios, a file or a Scenario; controller: a built-in's name
     ("smc", "fuzzy-pid", "pid"), "plugin:PATH[#NAME]", or a Controller subclass (Python);
     profile: a name in config/profiles, a file or a Profile; plant, ecu: files or loaded configs
-    (default: config/plant.toml, config/ecu.toml)."""
+    (default: config/plant.toml, config/ecu.toml); ecu_records=False: no ECU records and events
+    (run.ecu and run.events empty; the metrics and plant records are the same, the run faster)."""
     plant_cfg = plant if isinstance(plant, _core.PlantConfig) else load_plant(plant)
     ecu_cfg = ecu if isinstance(ecu, _core.EcuConfig) else load_ecu(ecu)
     spec = controller_spec(controller)
-    return Run._from(_core.run_offline(plant_cfg, ecu_cfg, _scenario(scenario), spec, _profile(profile), int(seed)))
+    return Run._from(_core.run_offline(plant_cfg, ecu_cfg, _scenario(scenario), spec, _profile(profile), int(seed),
+                                       bool(ecu_records)))
 
 
 def _toml_string(s: str) -> str:
