@@ -57,7 +57,7 @@ bool is_in_process_spec(std::string_view spec) noexcept {
 }
 
 void register_in_process_controller(const hil_controller_descriptor* d, std::shared_ptr<void> keep, std::string origin,
-                                    std::string identity) {
+                                    std::string identity, std::function<std::string()> host_error) {
   if (d == nullptr) throw ConfigError(origin + ": no descriptor");
   validate_descriptor(*d, origin);
   for (const auto* b : builtin_descriptors()) {
@@ -68,6 +68,7 @@ void register_in_process_controller(const hil_controller_descriptor* d, std::sha
   ControllerType t(std::move(keep), d, {});
   t.host_ = std::move(origin);
   t.identity_ = std::move(identity);
+  t.host_error_ = std::move(host_error);
   auto& r = in_process_registry();
   r.insert_or_assign(std::string(d->name), std::move(t));
 }

@@ -122,9 +122,10 @@ void inputs_to(const hil_controller_inputs& in, double* p) noexcept {
 #define HIL_CALIBRATION_FIELDS(X)                                                                                    \
   X(period_s)                                                                                                        \
   X(valve_min_V)                                                                                                     \
-  X(valve_max_V) X(valve_neutral_V) X(lift_open_V) X(lift_second_offset_V) X(lift_gain_per_V) X(lift_break_ratio)    \
-      X(lower_open_V) X(lower_second_offset_V) X(lower_gain_per_V) X(lower_break_ratio) X(flow_unit_m3_per_s)        \
-          X(zero_band_V) X(depth_gain) X(nominal_stroke_m) X(nominal_depth_m) X(plough_width_m) X(piston_area_m2)    \
+  X(valve_max_V)                                                                                                     \
+  X(valve_neutral_V) X(lift_open_V) X(lift_second_offset_V) X(lift_gain_per_V) X(lift_break_ratio) X(lower_open_V)   \
+      X(lower_second_offset_V) X(lower_gain_per_V) X(lower_break_ratio) X(flow_unit_m3_per_s) X(zero_band_V)         \
+          X(depth_gain) X(nominal_stroke_m) X(nominal_depth_m) X(plough_width_m) X(piston_area_m2)                   \
               X(leakage_m3_per_s_Pa) X(lift_pressure_drop_Pa) X(return_pressure_Pa) X(oil_density_kg_per_m3)         \
                   X(vertical_to_horizontal_ratio) X(draft_to_cylinder_ratio) X(soil_k_N_per_m2) X(tractor_mass_kg)   \
                       X(plough_mass_kg) X(gravity_mps2) X(rolling_radius_m) X(wheelbase_m) X(operating_slip)         \
@@ -155,6 +156,7 @@ struct PySlot {
   hil_controller_descriptor d{};
   std::optional<py::error_already_set> error;  // the first exception one of its calls raised
   std::string error_where;
+  std::string error_text;  // "<where> raised <type>: <message>", readable without the GIL
 };
 
 std::array<std::unique_ptr<PySlot>, kPySlots>& py_slots() {
@@ -172,6 +174,7 @@ void remember(PySlot* slot, py::error_already_set& e, const char* where, const h
   if (slot->error) return;
   slot->error_where = where;
   if (in != nullptr) slot->error_where += " at t = " + std::to_string(in->time_s) + " s";
+  slot->error_text = slot->name + "." + slot->error_where + " raised " + e.what();
   slot->error.emplace(std::move(e));
 }
 
@@ -299,14 +302,19 @@ std::string register_python_controller(py::object cls, const std::string& name, 
   d.get_param = &py_get;
   d.set_param = &py_set;
   PySlot* raw = s.get();
-  ecu::register_in_process_controller(&raw->d, nullptr, origin, identity);  // validates (ConfigError)
+  // A batch's child process reports the error as the run's failure (run_offline throws it).
+  auto error_text = [raw] { return raw->error ? raw->error_text : std::string(); };
+  ecu::register_in_process_controller(&raw->d, nullptr, origin, identity, error_text);  // validates
   slots[free] = std::move(s);
   return std::string(ecu::kInProcessPrefix) + name;
 }
 
 void clear_python_errors() {
   for (auto& s : py_slots()) {
-    if (s) s->error.reset();
+    if (s) {
+      s->error.reset();
+      s->error_text.clear();
+    }
   }
 }
 
@@ -317,6 +325,7 @@ void raise_python_errors() {
       py::error_already_set e = std::move(*s->error);
       const std::string where = s->name + "." + s->error_where;
       s->error.reset();
+      s->error_text.clear();
       py::object exc = e.value();
       py::module_::import("tractor_slip_hil._errors").attr("raise_controller_error")(where, exc);
       throw py::error_already_set();
@@ -368,17 +377,18 @@ py::dict run_dict(const tools::OfflineRun& r, const MemorySink& sink) {
 // `telemetry`: keep the ECU's records and the run's events (a publisher thread encodes them);
 // without, only the plant's series (faster: a sweep that needs the metrics only).
 py::dict run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig& ecu_cfg, const plant::Scenario& sc,
-                     const std::string& controller, const plant::Profile& profile, std::uint64_t seed,
-                     bool telemetry) {
+                     const std::string& controller, const plant::Profile& profile, std::uint64_t seed, bool telemetry) {
   const auto type = ecu::ControllerType::resolve(controller);
   MemorySink sink;
   std::optional<tools::OfflineRun> r;
   clear_python_errors();
-  {
+  try {
     py::gil_scoped_release nogil;
     r.emplace(tools::run_offline(plant_cfg, ecu_cfg, sc, type, profile, seed, telemetry ? &sink : nullptr));
+  } catch (const std::exception&) {
+    raise_python_errors();  // the Python exception itself, if a Python controller raised
+    throw;
   }
-  raise_python_errors();
   return run_dict(*r, sink);
 }
 

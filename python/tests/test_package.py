@@ -130,6 +130,10 @@ def test_a_batch_with_a_python_row_runs_on_the_pool_and_resumes(tmp_path):
     assert "py_pid" in first["table"] and "pid" in first["table"]
     again = tsh.run_batch(["paper_a_soil_pulse_30s"], **kw)
     assert again["reused"] == 4 and again["ran"] == 0 and again["table"] == first["table"]
+    # A Python row that raises fails its runs, naming the exception (nothing is committed).
+    bad = tsh.run_batch(["paper_a_soil_pulse_30s"], rows={"raising": Raising}, seeds=1, dir=tmp_path / "bad", jobs=1)
+    assert len(bad["failures"]) == 1 and "ZeroDivisionError: a bug at 2 s" in bad["failures"][0], bad["failures"]
+    assert "table" not in bad
     # The row's means are those of the single runs.
     mads = [tsh.run("paper_a_soil_pulse_30s", tsh.PythonPid, seed=s).metrics["mad"] for s in (1, 2)]
     assert f"{sum(mads) / 2:.4f}" in first["table"]

@@ -2,6 +2,7 @@
 
 #include <memory>
 #include <optional>
+#include <stdexcept>
 
 #include "hil/bridge/fault_bus.hpp"
 #include "hil/bridge/in_memory_can_bus.hpp"
@@ -146,6 +147,9 @@ OfflineRun run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig
   const double cpu0 = runtime::process_cpu_seconds();
   r.plant = exec.run(plant::AsFastAsPossible{&peer});
   if (observer != nullptr) observer->executive = nullptr;
+  if (const auto e = type.host_error(); !e.empty()) {
+    throw std::runtime_error(type.origin() + ": " + e + " (the ECU took its safe state; the run has no result)");
+  }
   r.cpu_s = runtime::process_cpu_seconds() - cpu0;
   r.ecu_periods_in_safe = peer.periods_in_safe();
   r.ecu_controller_faults = peer.controller_faults();

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -52,6 +53,10 @@ class ControllerType {
   // What the code of a non-built-in is, for run keys and score reports: the library's bytes, or
   // what its host registered (e.g. a Python class's source); empty for a built-in.
   [[nodiscard]] std::string code_identity() const;
+  // In process: what its host says went wrong in one of its calls since the run began (e.g. a
+  // Python exception), empty if nothing did or for any other controller. run_offline fails a run
+  // with it: a host language's error is never only a safe state.
+  [[nodiscard]] std::string host_error() const { return host_error_ ? host_error_() : std::string(); }
   // "built-in smc", "plugin my-pi from /abs/path.so" or "<host's origin>" (for messages).
   [[nodiscard]] std::string origin() const;
   // The spec with an absolute library path ("plugin:/abs/x.so#name"): what a child process or a
@@ -64,23 +69,25 @@ class ControllerType {
 
  private:
   friend void register_in_process_controller(const hil_controller_descriptor*, std::shared_ptr<void>, std::string,
-                                             std::string);
+                                             std::string, std::function<std::string()>);
   ControllerType(std::shared_ptr<void> lib, const hil_controller_descriptor* d, std::filesystem::path library)
       : lib_(std::move(lib)), d_(d), library_(std::move(library)) {}
   std::shared_ptr<void> lib_;  // dlclose at the last copy's end (in process: what the descriptor needs)
   const hil_controller_descriptor* d_;
   std::filesystem::path library_;
-  std::string host_;      // in process: its origin ("python class pkg.Pid from /abs/pid.py")
-  std::string identity_;  // in process: what its code is (code_identity)
+  std::string host_;                         // in process: its origin ("python class pkg.Pid from /abs/pid.py")
+  std::string identity_;                     // in process: what its code is (code_identity)
+  std::function<std::string()> host_error_;  // in process: host_error()
 };
 
 // Registers a controller that lives in this process under its descriptor's name, replacing one
 // of that name: resolve("inprocess:NAME") gives it from then on (in this process and in the
 // children a batch forks). The descriptor is validated (ConfigError naming `origin`); `keep`
 // holds what it points into. `identity` changes whenever its code does (run keys: a batch's
-// resume runs a changed controller again). Configure time; not thread-safe against resolve().
+// resume runs a changed controller again). `host_error`: see ControllerType::host_error (may be
+// empty). Configure time; not thread-safe against resolve().
 void register_in_process_controller(const hil_controller_descriptor* d, std::shared_ptr<void> keep, std::string origin,
-                                    std::string identity);
+                                    std::string identity, std::function<std::string()> host_error = {});
 
 // True if `spec` names a plugin ("plugin:...").
 [[nodiscard]] bool is_plugin_spec(std::string_view spec) noexcept;
