@@ -194,6 +194,11 @@ def test_the_environment_passes_gymnasiums_checker_and_seeds_as_specified():
     assert truncated and not terminated and 2900 < steps <= 3000 and total < 0
     with pytest.raises(ValueError, match="unknown reset options"):
         env.reset(options={"sead": 1})
+    # A NaN voltage: the ECU's guard trips, its safe state for the rest of the run: terminated,
+    # and the periods it did not control cost safe_weight each.
+    env.reset(seed=1)
+    obs, reward, terminated, truncated, info = env.step(np.array([np.nan], dtype=np.float32))
+    assert terminated and not truncated and reward < -2000 and np.isfinite(reward)
 
 
 def test_the_examples_of_docs_python_md_run_as_written(repo, tmp_path):

@@ -33,6 +33,7 @@ _LOW = np.array([-1.0, 0.0, -20.0, -20.0, -1.0, -1.0, -1e6, -1e6, -1e6], dtype=n
 _HIGH = np.array([1.0, 1.0, 20.0, 20.0, 2.0, 1.0, 1e8, 1e6, 1e6], dtype=np.float32)
 _INDEX = np.array([_core.INPUT_FIELDS.index(f) for f in OBSERVATION_FIELDS])
 _PLANT = {name: i for i, name in enumerate(_core.PLANT_FIELDS)}
+_PERIOD = _core.INPUT_FIELDS.index("period")
 
 
 class TractorSlipEnv(gym.Env):
@@ -63,8 +64,10 @@ class TractorSlipEnv(gym.Env):
         self.observation_space = spaces.Box(_LOW, _HIGH, dtype=np.float32)
         self._obs = np.zeros(len(OBSERVATION_FIELDS), dtype=np.float32)
         self._last_V = cal["valve_neutral_V"]
+        self._last_period = 0  # the ECU period of the newest observation
 
     def _observe(self, raw: np.ndarray) -> np.ndarray:
+        self._last_period = int(raw[_PERIOD])
         self._obs = np.clip(raw[_INDEX], _LOW, _HIGH).astype(np.float32)
         return self._obs
 
@@ -100,12 +103,15 @@ class TractorSlipEnv(gym.Env):
     def step(self, action):
         v = float(np.asarray(action, dtype=np.float64).reshape(-1)[0])
         raw = self._stepper.step(v)
-        dv = abs(v - self._last_V)
-        self._last_V = v
-        if raw is None:  # the scenario's end
+        dv = abs(v - self._last_V) if np.isfinite(v) else 0.0  # a NaN is the ECU's fault, not wear
+        self._last_V = v if np.isfinite(v) else self._last_V
+        if raw is None:  # the scenario's end: the periods after the last step the ECU did not control
             result = self._stepper.result()
             faulted = result is not None and result.info["ecu_controller_faults"] > 0
-            return self._obs, -self.wear_weight * dv, faulted, not faulted, self._info()
+            periods = len(result.plant["t_s"]) if result is not None else self._last_period
+            skipped = max(0, periods - self._last_period)
+            reward = -(self.wear_weight * dv + self.safe_weight * skipped)
+            return self._obs, reward, faulted, not faulted, self._info()
         obs = self._observe(raw)
         skipped = self._stepper.periods - 1
         error = abs(float(obs[0]) - float(obs[1]))
