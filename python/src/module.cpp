@@ -123,7 +123,8 @@ void inputs_to(const hil_controller_inputs& in, double* p) noexcept {
   X(period_s)                                                                                                        \
   X(valve_min_V)                                                                                                     \
   X(valve_max_V)                                                                                                     \
-  X(valve_neutral_V) X(lift_open_V) X(lift_second_offset_V) X(lift_gain_per_V) X(lift_break_ratio) X(lower_open_V)   \
+  X(valve_neutral_V)                                                                                                 \
+  X(lift_open_V) X(lift_second_offset_V) X(lift_gain_per_V) X(lift_break_ratio) X(lower_open_V)                      \
       X(lower_second_offset_V) X(lower_gain_per_V) X(lower_break_ratio) X(flow_unit_m3_per_s) X(zero_band_V)         \
           X(depth_gain) X(nominal_stroke_m) X(nominal_depth_m) X(plough_width_m) X(piston_area_m2)                   \
               X(leakage_m3_per_s_Pa) X(lift_pressure_drop_Pa) X(return_pressure_Pa) X(oil_density_kg_per_m3)         \
@@ -448,6 +449,7 @@ PYBIND11_MODULE(_core, m) {
       py::module_::import("os").attr("path").attr("abspath")(m.attr("__file__")).cast<std::string>());
 
   m.def("default_config_dir", &runtime::default_config_dir);
+  m.def("use_config_dir", &runtime::use_config_dir);
 
   py::class_<plant::PlantConfig>(m, "PlantConfig");
   py::class_<ecu::EcuConfig>(m, "EcuConfig").def_property_readonly("path", [](const ecu::EcuConfig& c) {

@@ -12,16 +12,16 @@ pool (tsh.run_batch) and the Gymnasium environment "TractorSlip-v0" (tractor_sli
 docs/python.md.
 """
 
-import os as _os
 from pathlib import Path as _Path
+
+from . import _core
 
 _HERE = _Path(__file__).resolve().parent
 # An installed package carries the repository's config/ (profiles and scenarios by name); an
-# editable install reads the repository's own.
+# editable install reads the checkout's own. $HIL_CONFIG_DIR overrides both.
 if (_HERE / "config").is_dir():
-    _os.environ.setdefault("HIL_CONFIG_DIR", str(_HERE / "config"))
+    _core.use_config_dir(str(_HERE / "config"))
 
-from . import _core  # noqa: E402
 from ._core import ECU_FIELDS, INPUT_FIELDS, PLANT_FIELDS, ConfigError, ControllerInputs, OutputError  # noqa: E402
 from ._errors import ControllerError  # noqa: E402
 from .bench import (  # noqa: E402

@@ -47,10 +47,20 @@ std::string describe(const toml::node& n) {
 
 }  // namespace
 
+namespace {
+std::filesystem::path& host_config_dir() {
+  static std::filesystem::path p;
+  return p;
+}
+}  // namespace
+
 std::filesystem::path default_config_dir() {
   if (const char* env = std::getenv("HIL_CONFIG_DIR"); env != nullptr && *env != '\0') return env;
+  if (!host_config_dir().empty()) return host_config_dir();
   return std::filesystem::path(HIL_SOURCE_DIR) / "config";
 }
+
+void use_config_dir(const std::filesystem::path& dir) { host_config_dir() = dir; }
 
 TomlReader::TomlReader(std::shared_ptr<const toml::table> root, const toml::table* table,
                        std::shared_ptr<const std::filesystem::path> path, std::string prefix,

@@ -36,8 +36,12 @@ struct ParamDoc {
   std::string description;
 };
 
-// The config/ folder of this source tree: $HIL_CONFIG_DIR if set, else the compiled-in one.
+// The config/ folder of this source tree: $HIL_CONFIG_DIR if set, else the host's (below), else
+// the compiled-in one.
 std::filesystem::path default_config_dir();
+// A host that carries its own copy of config/ (the Python package's wheel) names it here; an
+// empty path: none. Configure time.
+void use_config_dir(const std::filesystem::path& dir);
 
 // The files open_layered reads for `path`: the file, its base, the base's base, ...
 [[nodiscard]] std::vector<std::filesystem::path> layered_files(const std::filesystem::path& path);
