@@ -83,7 +83,8 @@ if want 4; then
   CANVM="$ROOT/../shared/tools/canvm/run-in-can-vm.sh"
   if [ -x "$CANVM" ]; then
     note "4. the fault catalogue in lockstep in the CAN guest (vcan0 + vcan1), $N times"
-    (cd "$ROOT" && CANVM_IFACES="vcan0 vcan1" "$CANVM" python3 "$ROOT/test/hil/run_fault_catalogue.py" --hil "$HIL" \
+    # The guest runs all N repetitions: allow each 30 minutes (the runner's default is one hour).
+    (cd "$ROOT" && CANVM_TIMEOUT="${CANVM_TIMEOUT:-$((N * 1800 + 600))}" CANVM_IFACES="vcan0 vcan1" "$CANVM" python3 "$ROOT/test/hil/run_fault_catalogue.py" --hil "$HIL" \
       --source "$ROOT" --out "$OUT/catalogue-vcan" --lockstep-can vcan0 vcan1 --repeat "$N") >"$OUT/catalogue-vcan.log" 2>&1
     rc=$?
     grep -E "assertions with the offline verdict|^FAIL .*verdict|fault catalogue:" "$OUT/catalogue-vcan.log"
