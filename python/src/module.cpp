@@ -119,20 +119,53 @@ void inputs_to(const hil_controller_inputs& in, double* p) noexcept {
 }
 
 // hil_calibration's fields by name (what a Python controller's constructor gets).
-#define HIL_CALIBRATION_FIELDS(X)                                                                                    \
-  X(period_s)                                                                                                        \
-  X(valve_min_V)                                                                                                     \
-  X(valve_max_V)                                                                                                     \
-  X(valve_neutral_V)                                                                                                 \
-  X(lift_open_V) X(lift_second_offset_V) X(lift_gain_per_V) X(lift_break_ratio) X(lower_open_V)                      \
-      X(lower_second_offset_V) X(lower_gain_per_V) X(lower_break_ratio) X(flow_unit_m3_per_s) X(zero_band_V)         \
-          X(depth_gain) X(nominal_stroke_m) X(nominal_depth_m) X(plough_width_m) X(piston_area_m2)                   \
-              X(leakage_m3_per_s_Pa) X(lift_pressure_drop_Pa) X(return_pressure_Pa) X(oil_density_kg_per_m3)         \
-                  X(vertical_to_horizontal_ratio) X(draft_to_cylinder_ratio) X(soil_k_N_per_m2) X(tractor_mass_kg)   \
-                      X(plough_mass_kg) X(gravity_mps2) X(rolling_radius_m) X(wheelbase_m) X(operating_slip)         \
-                          X(operating_speed_mps) X(operating_depth_m) X(max_slip) X(smc_k0_N) X(smc_k1_per_speed_kg) \
-                              X(smc_k2_Ns_per_m) X(smc_k3) X(smc_k4) X(smc_k5) X(smc_k6) X(smc_k7)                   \
-                                  X(hitch_force_per_draft)
+// clang-format off
+#define HIL_CALIBRATION_FIELDS(X) \
+  X(period_s) \
+  X(valve_min_V) \
+  X(valve_max_V) \
+  X(valve_neutral_V) \
+  X(lift_open_V) \
+  X(lift_second_offset_V) \
+  X(lift_gain_per_V) \
+  X(lift_break_ratio) \
+  X(lower_open_V) \
+  X(lower_second_offset_V) \
+  X(lower_gain_per_V) \
+  X(lower_break_ratio) \
+  X(flow_unit_m3_per_s) \
+  X(zero_band_V) \
+  X(depth_gain) \
+  X(nominal_stroke_m) \
+  X(nominal_depth_m) \
+  X(plough_width_m) \
+  X(piston_area_m2) \
+  X(leakage_m3_per_s_Pa) \
+  X(lift_pressure_drop_Pa) \
+  X(return_pressure_Pa) \
+  X(oil_density_kg_per_m3) \
+  X(vertical_to_horizontal_ratio) \
+  X(draft_to_cylinder_ratio) \
+  X(soil_k_N_per_m2) \
+  X(tractor_mass_kg) \
+  X(plough_mass_kg) \
+  X(gravity_mps2) \
+  X(rolling_radius_m) \
+  X(wheelbase_m) \
+  X(operating_slip) \
+  X(operating_speed_mps) \
+  X(operating_depth_m) \
+  X(max_slip) \
+  X(smc_k0_N) \
+  X(smc_k1_per_speed_kg) \
+  X(smc_k2_Ns_per_m) \
+  X(smc_k3) \
+  X(smc_k4) \
+  X(smc_k5) \
+  X(smc_k6) \
+  X(smc_k7) \
+  X(hitch_force_per_draft)
+// clang-format on
 
 py::dict calibration_dict(const hil_calibration& c) {
   py::dict d;
@@ -526,7 +559,7 @@ PYBIND11_MODULE(_core, m) {
              if (in == nullptr) return py::none();
              py::array_t<double> a(static_cast<py::ssize_t>(kInputFields.size()));
              inputs_to(*in, a.mutable_data());
-             return std::move(a);
+             return a;
            })
       .def("step",
            [](tools::ControlStepper& s, double v) -> py::object {
@@ -534,7 +567,7 @@ PYBIND11_MODULE(_core, m) {
              if (in == nullptr) return py::none();
              py::array_t<double> a(static_cast<py::ssize_t>(kInputFields.size()));
              inputs_to(*in, a.mutable_data());
-             return std::move(a);
+             return a;
            })
       // Into a preallocated float64 array of len(INPUT_FIELDS): False when the run ended.
       .def("step_into",
