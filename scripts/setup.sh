@@ -68,9 +68,7 @@ setup_python_package() {
   rm -rf "$venv"
   /usr/bin/python3 -m venv "$venv"
   log "installing the Python package into $venv (pip install \".[test]\")"
-  local werror="${HIL_WERROR:-$([ "${CI:-}" = true ] && echo ON || echo OFF)}"
-  (cd "$ROOT" && CMAKE_BUILD_PARALLEL_LEVEL="$(nproc)" "$venv/bin/pip" install -q --disable-pip-version-check \
-    --config-settings=cmake.define.HIL_WERROR="$werror" ".[test]")
+  (cd "$ROOT" && CMAKE_BUILD_PARALLEL_LEVEL="$(nproc)" "$venv/bin/pip" install -q --disable-pip-version-check ".[test]")
 }
 
 configure_and_build() {

@@ -398,8 +398,8 @@ void BusFaultInjector::advance(std::int64_t now_ns, FaultSink& out) noexcept {
     for (; s.flood_sent < due; ++s.flood_sent) {
       CanFrame f{};
       f.id = s.spec.frame_id;
-      f.dlc = s.spec.dlc;
-      for (std::uint8_t b = 0; b < f.dlc; ++b) f.data[b] = static_cast<std::uint8_t>(s.flood_sent >> (8U * (b % 8U)));
+      f.dlc = std::min<std::uint8_t>(s.spec.dlc, sizeof f.data);  // validated <= 8; never past the array
+      for (std::uint8_t b = 0; b < f.dlc; ++b) f.data[b] = static_cast<std::uint8_t>(s.flood_sent >> (8U * b));
       ++counters_.flood_frames;
       out.emit(Side::kBoth, f);
     }

@@ -72,11 +72,17 @@ bool PlantExecutive::await_answer(const PlantPacing& pacing, std::uint8_t echo, 
   const auto* lockstep = std::get_if<Lockstep>(&pacing);
   bool answered = node_.receive(now_ns, echo);
   if (lockstep == nullptr || lockstep->wall == nullptr) return answered;
-  const std::int64_t wait = ecu_answered_last_ ? std::max(lockstep->timeout_ns, kLiveEcuWait_ns) : lockstep->timeout_ns;
-  const std::int64_t give_up = lockstep->wall->now_ns() + wait;
+  const std::int64_t live_wait = std::max(lockstep->timeout_ns, kLiveEcuWait_ns);
+  const std::int64_t start = lockstep->wall->now_ns();
+  std::int64_t give_up = start + (ecu_answered_last_ ? live_wait : lockstep->timeout_ns);
+  const auto frames = [this] { return node_.counters().commands_applied + node_.counters().commands_rejected; };
+  const std::uint64_t frames_before = frames();
   while (!answered && !runtime::stop_requested() && lockstep->wall->now_ns() < give_up) {
     (void)bus_.wait(kLockstepPoll);
     answered = node_.receive(now_ns, echo);
+    // A command of an earlier period came in: the ECU is alive again (a restarted one, behind on
+    // a loaded host): its answer to this period is waited for as a live ECU's.
+    if (!answered && frames() != frames_before) give_up = std::max(give_up, start + live_wait);
   }
   ecu_answered_last_ = answered;
   return answered;  // unanswered: the command timeout takes over

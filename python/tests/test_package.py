@@ -54,7 +54,7 @@ def test_a_bad_scenario_raises_naming_the_file_and_key(tmp_path):
     bad.write_text(good.replace("value = 0.2", "valu = 0.2"))
     with pytest.raises(tsh.ConfigError) as e:
         tsh.load_scenario(bad)
-    assert str(bad) in str(e.value) and "target_slip" in str(e.value) and "valu" in str(e.value)
+    assert str(bad) in str(e.value) and "[target_slip] value: missing key" in str(e.value)
     with pytest.raises(ValueError):  # ConfigError is a ValueError
         tsh.run(bad)
     with pytest.raises(tsh.ConfigError, match="no such file"):

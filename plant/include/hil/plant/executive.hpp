@@ -54,9 +54,10 @@ class InProcessPeer {
 struct AsFastAsPossible {
   InProcessPeer* peer;
 };
-// Lockstep: an ECU that answered the last period is alive; a late answer of a live ECU (a loaded
-// host) is waited for at least kLiveEcuWait_ns, so the run does not depend on the host's speed;
-// once a period went unanswered (the ECU is down: a process fault) each period waits `timeout_ns`.
+// Lockstep: an ECU that answered the last period, or whose command of an earlier period arrives
+// while the plant waits, is alive; a late answer of a live ECU (a loaded host) is waited for at
+// least kLiveEcuWait_ns, so the run does not depend on the host's speed; once a period went
+// unanswered and nothing comes (the ECU is down: a process fault) each period waits `timeout_ns`.
 inline constexpr std::int64_t kLiveEcuWait_ns = 2'000'000'000;
 struct Lockstep {
   runtime::Clock* wall;     // for the answer timeout only
