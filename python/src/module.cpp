@@ -3,6 +3,8 @@
 // readers, the offline closed loop with its records as numpy arrays, the step API
 // (tools/stepper.hpp), controllers written in Python as in-process descriptors of the controller
 // ABI, and batches (the C++ pool). docs/python.md.
+#include <signal.h>
+
 #include <array>
 #include <cstring>
 #include <memory>
@@ -27,6 +29,7 @@
 #include "hil/plant/profile.hpp"
 #include "hil/plant/scenario.hpp"
 #include "hil/runtime/output.hpp"
+#include "hil/runtime/stop.hpp"
 #include "hil/runtime/toml_reader.hpp"
 #include "hil/tools/batch.hpp"
 #include "hil/tools/batch_report.hpp"
@@ -416,6 +419,7 @@ py::dict run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig& 
   MemorySink sink;
   std::optional<tools::OfflineRun> r;
   clear_python_errors();
+  runtime::clear_stop();  // a stop a batch left behind is not this run's
   try {
     py::gil_scoped_release nogil;
     r.emplace(tools::run_offline(plant_cfg, ecu_cfg, sc, type, profile, seed, telemetry ? &sink : nullptr));
@@ -428,6 +432,27 @@ py::dict run_offline(const plant::PlantConfig& plant_cfg, const ecu::EcuConfig& 
 
 // ---- batches -------------------------------------------------------------------------------
 
+// The pool installs its own SIGINT/SIGTERM handlers (Ctrl-C stops the runs, the same call
+// resumes): Python's are put back after it, and an interrupted pool is a KeyboardInterrupt.
+class PythonSignals {
+ public:
+  PythonSignals() {
+    sigaction(SIGINT, nullptr, &int_);
+    sigaction(SIGTERM, nullptr, &term_);
+    runtime::clear_stop();
+  }
+  ~PythonSignals() {
+    sigaction(SIGINT, &int_, nullptr);
+    sigaction(SIGTERM, &term_, nullptr);
+  }
+  PythonSignals(const PythonSignals&) = delete;
+  PythonSignals& operator=(const PythonSignals&) = delete;
+
+ private:
+  struct sigaction int_ {};
+  struct sigaction term_ {};
+};
+
 py::dict execute_batch(tools::BatchSpec spec, const fs::path& dir, int jobs, bool quiet) {
   tools::init_batch_folder(dir, spec);
   const tools::BatchContext ctx(std::move(spec));
@@ -436,9 +461,17 @@ py::dict execute_batch(tools::BatchSpec spec, const fs::path& dir, int jobs, boo
   clear_python_errors();
   tools::PoolReport report;
   {
+    const PythonSignals keep;
     py::gil_scoped_release nogil;
     report = tools::run_pool(ctx, dir, all, jobs <= 0 ? tools::available_cpus() : jobs,
                              quiet ? tools::ProgressStyle::None : tools::ProgressStyle::Auto);
+  }
+  const bool interrupted = runtime::stop_requested();
+  runtime::clear_stop();
+  if (interrupted) {
+    const std::string msg = "the batch in " + dir.string() + " was interrupted: the same call resumes it";
+    PyErr_SetString(PyExc_KeyboardInterrupt, msg.c_str());
+    throw py::error_already_set();
   }
   raise_python_errors();
   py::dict d;

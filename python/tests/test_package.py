@@ -139,6 +139,36 @@ def test_a_batch_with_a_python_row_runs_on_the_pool_and_resumes(tmp_path):
     assert f"{sum(mads) / 2:.4f}" in first["table"]
 
 
+def test_ctrl_c_stops_a_batch_as_keyboardinterrupt_and_the_same_call_resumes(tmp_path):
+    script = tmp_path / "interrupt.py"
+    script.write_text(textwrap.dedent(f"""
+        import glob, os, signal, threading, time
+        import tractor_slip_hil as tsh
+        kw = dict(rows={{"pid": "pid"}}, seeds=40, jobs=2, dir={str(tmp_path / "b")!r})
+
+        def interrupt_after_two_runs():  # Ctrl-C once two runs are committed, whatever the speed
+            while len(glob.glob(os.path.join(kw["dir"], "runs", "*", "result.json"))) < 2:
+                time.sleep(0.01)
+            os.kill(os.getpid(), signal.SIGINT)
+
+        threading.Thread(target=interrupt_after_two_runs, daemon=True).start()
+        try:
+            tsh.run_batch(["paper_a_soil_pulse_50s"], **kw)
+            raise SystemExit("not interrupted")
+        except KeyboardInterrupt as e:
+            print("interrupted:", e)
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # Python's again
+        run = tsh.run("paper_a_soil_pulse_30s", "pid")  # the stop is not carried into the next run
+        assert len(run.plant["t_s"]) == 3000, len(run.plant["t_s"])
+        out = tsh.run_batch(["paper_a_soil_pulse_50s"], **kw)
+        assert out["failures"] == [] and out["reused"] > 0 and out["reused"] + out["ran"] == 40, out
+        print("resumed:", out["reused"], "reused,", out["ran"], "ran")
+    """))
+    r = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "interrupted: the batch in" in r.stdout and "resumed:" in r.stdout
+
+
 def test_a_python_controller_is_scored_by_the_benchmark_as_a_cpp_one(tmp_path):
     out = tsh.score({"python_pid": tsh.PythonPid, "pid": "pid"}, seeds=1, jobs=2, dir=tmp_path / "score")
     assert out["failures"] == [] and out["ran"] > 0

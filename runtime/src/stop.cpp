@@ -27,5 +27,9 @@ void install_stop_handlers() noexcept {
 bool stop_requested() noexcept { return g_stop != 0; }
 int stop_signal() noexcept { return g_signal; }
 void request_stop() noexcept { g_stop = 1; }
+void clear_stop() noexcept {
+  g_stop = 0;
+  g_signal = 0;
+}
 
 }  // namespace hil::runtime
