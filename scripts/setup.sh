@@ -2,7 +2,8 @@
 # Installs what the project needs on Debian 12 (idempotent, no questions), then configures and
 # builds. Sourced by scripts/main.sh and scripts/test.sh; also runnable alone.
 #   BUILD_DIR   build folder (default: build)     HIL_WERROR  ON in CI (default: ON if CI=true)
-# `scripts/setup.sh --venv` makes only the Python venv (for a build folder configured by hand).
+# `scripts/setup.sh --venv` makes only the Python venv (for a build folder configured by hand);
+# `scripts/setup.sh --packages` installs only the Debian packages (e.g. before `pip install`).
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -80,6 +81,10 @@ configure_and_build() {
   cmake --build "$BUILD_DIR" -j "$(nproc)"
 }
 
+if [ "${BASH_SOURCE[0]}" = "$0" ] && [ "${1:-}" = --packages ]; then
+  install_apt_packages
+  exit 0
+fi
 if [ "${BASH_SOURCE[0]}" = "$0" ] && [ "${1:-}" = --venv ]; then
   mkdir -p "$BUILD_DIR"
   setup_venv

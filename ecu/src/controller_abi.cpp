@@ -5,10 +5,8 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <map>
 #include <set>
-#include <sstream>
 
 #include "hil/ecu/builtins.hpp"
 #include "hil/runtime/toml_reader.hpp"
@@ -245,12 +243,7 @@ std::string ControllerType::canonical_spec() const {
 
 std::string ControllerType::code_identity() const {
   if (!host_.empty()) return identity_;
-  if (library_.empty()) return {};
-  std::ifstream f(library_, std::ios::binary);
-  if (!f) throw ConfigError(library_.string() + ": cannot read the controller library");
-  std::ostringstream s;
-  s << f.rdbuf();
-  return s.str();
+  return library_.empty() ? std::string() : runtime::file_bytes(library_);
 }
 
 std::vector<double> ControllerType::defaults() const {

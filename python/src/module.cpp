@@ -103,6 +103,16 @@ constexpr std::array<const char*, 15> kInputFields{
     "slip",        "ground_speed_mps", "theoretical_speed_mps", "depth_m",       "stroke_m",
     "pressure_Pa", "draft_N",          "vertical_force_N",      "drive_force_N", "rear_axle_load_N"};
 
+void inputs_to(const hil_controller_inputs& in, double* p) noexcept;
+
+// The step API's observation: the inputs as a float64 array, or None when the run has ended.
+py::object inputs_or_none(const hil_controller_inputs* in) {
+  if (in == nullptr) return py::none();
+  py::array_t<double> a(static_cast<py::ssize_t>(kInputFields.size()));
+  inputs_to(*in, a.mutable_data());
+  return a;
+}
+
 void inputs_to(const hil_controller_inputs& in, double* p) noexcept {
   p[0] = in.time_s;
   p[1] = in.period_s;
@@ -586,22 +596,8 @@ PYBIND11_MODULE(_core, m) {
   py::class_<tools::ControlStepper>(m, "Stepper")
       .def(py::init([](const plant::PlantConfig& p, const ecu::EcuConfig& e, const plant::Scenario& s,
                        const plant::Profile& prof) { return std::make_unique<tools::ControlStepper>(p, e, s, prof); }))
-      .def("reset",
-           [](tools::ControlStepper& s, std::uint64_t seed) -> py::object {
-             const hil_controller_inputs* in = s.reset(seed);
-             if (in == nullptr) return py::none();
-             py::array_t<double> a(static_cast<py::ssize_t>(kInputFields.size()));
-             inputs_to(*in, a.mutable_data());
-             return a;
-           })
-      .def("step",
-           [](tools::ControlStepper& s, double v) -> py::object {
-             const hil_controller_inputs* in = s.step(v);
-             if (in == nullptr) return py::none();
-             py::array_t<double> a(static_cast<py::ssize_t>(kInputFields.size()));
-             inputs_to(*in, a.mutable_data());
-             return a;
-           })
+      .def("reset", [](tools::ControlStepper& s, std::uint64_t seed) { return inputs_or_none(s.reset(seed)); })
+      .def("step", [](tools::ControlStepper& s, double v) { return inputs_or_none(s.step(v)); })
       // Into a preallocated float64 array of len(INPUT_FIELDS): False when the run ended.
       .def("step_into",
            [](tools::ControlStepper& s, double v, py::array_t<double, py::array::c_style> out) {

@@ -96,6 +96,17 @@ def run(
                                        bool(ecu_records)))
 
 
+def _out_dir(dir: PathLike | None, prefix: str) -> Path:
+    """A batch's folder: `dir` (created), or a new temporary one."""
+    out = Path(dir) if dir is not None else Path(tempfile.mkdtemp(prefix=prefix))
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def _ecu_file(ecu: PathLike | None) -> Path:
+    return Path(ecu).resolve() if ecu is not None else config_dir() / "ecu.toml"
+
+
 def _toml_string(s: str) -> str:
     return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
@@ -135,7 +146,7 @@ def run_batch(
     for s in scenarios:
         f = _file(s, "scenarios").resolve()
         lines.append(f"{_toml_string(f.stem)} = {_toml_string(str(f))}")
-    ecu_file = Path(ecu).resolve() if ecu is not None else config_dir() / "ecu.toml"
+    ecu_file = _ecu_file(ecu)
     for label, controller in rows.items():
         lines += ["", f"[controllers.{_toml_string(label)}]",
                   f"controller = {_toml_string(controller_spec(controller))}",
@@ -144,8 +155,7 @@ def run_batch(
         lines += ["", "[grid]"]
         for key, values in grid.items():
             lines.append(f"{_toml_string(key)} = [" + ", ".join(repr(float(v)) for v in values) + "]")
-    out = Path(dir) if dir is not None else Path(tempfile.mkdtemp(prefix="tsh-batch-"))
-    out.mkdir(parents=True, exist_ok=True)
+    out = _out_dir(dir, "tsh-batch-")
     spec_file = out / "request.toml"
     spec_file.write_text("\n".join(lines) + "\n")
     result = _core.run_batch(spec_file, out, int(jobs), bool(quiet))
@@ -170,10 +180,8 @@ def score(
     Writes score.json, score.md, score.html into `dir` (resumable) and returns
     {"table" (the scorecard as text), "summary" (score.json's object), "ran", "reused", ...}."""
     suite_dir = Path(suite) if suite is not None else config_dir() / "benchmark" / "v1"
-    ecu_file = Path(ecu).resolve() if ecu is not None else config_dir() / "ecu.toml"
-    out = Path(dir) if dir is not None else Path(tempfile.mkdtemp(prefix="tsh-score-"))
-    out.mkdir(parents=True, exist_ok=True)
-    spec_rows = [(label, controller_spec(c), str(ecu_file)) for label, c in rows.items()]
+    out = _out_dir(dir, "tsh-score-")
+    spec_rows = [(label, controller_spec(c), str(_ecu_file(ecu))) for label, c in rows.items()]
     result = _core.run_score(suite_dir, split, int(seeds), spec_rows, out, int(jobs), bool(quiet))
     result["dir"] = str(out)
     return result

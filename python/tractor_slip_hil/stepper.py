@@ -9,9 +9,6 @@ import numpy as np
 from . import _core
 from .bench import _profile, _scenario, load_ecu, load_plant
 
-_IN = {name: i for i, name in enumerate(_core.INPUT_FIELDS)}
-_PLANT = {name: i for i, name in enumerate(_core.PLANT_FIELDS)}
-
 
 class Stepper:
     """The offline closed loop of `hil offline`, paused where the ECU calls its controller.
@@ -67,11 +64,3 @@ class Stepper:
 
         d = self._s.result()
         return None if d is None else Run._from(d)
-
-    @staticmethod
-    def field(obs: np.ndarray, name: str) -> float:
-        return float(obs[_IN[name]])
-
-    @staticmethod
-    def truth_field(row: np.ndarray, name: str) -> float:
-        return float(row[_PLANT[name]])

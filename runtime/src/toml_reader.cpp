@@ -1,8 +1,11 @@
 #include "hil/runtime/toml_reader.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
+#include <fstream>
 #include <sstream>
 
 #include <toml++/toml.h>
@@ -61,6 +64,14 @@ std::filesystem::path default_config_dir() {
 }
 
 void use_config_dir(const std::filesystem::path& dir) { host_config_dir() = dir; }
+
+std::string file_bytes(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path.string() + ": cannot be read (" + std::strerror(errno) + ")");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
 
 TomlReader::TomlReader(std::shared_ptr<const toml::table> root, const toml::table* table,
                        std::shared_ptr<const std::filesystem::path> path, std::string prefix,

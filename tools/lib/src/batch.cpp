@@ -68,13 +68,7 @@ class Hash {
   std::uint64_t h_ = 0xcbf29ce484222325ULL;
 };
 
-std::string file_bytes(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  if (!in) throw ConfigError(p.string() + ": cannot be read (" + std::strerror(errno) + ")");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using runtime::file_bytes;
 
 // This hil binary: a result of another build is stale (the model or a controller may differ).
 fs::path& build_binary() {

@@ -39,6 +39,9 @@ struct ParamDoc {
 // The config/ folder of this source tree: $HIL_CONFIG_DIR if set, else the host's (below), else
 // the compiled-in one.
 std::filesystem::path default_config_dir();
+// A configure-time input's bytes (a library, a config file to fingerprint); ConfigError naming
+// the file if it cannot be read.
+[[nodiscard]] std::string file_bytes(const std::filesystem::path& path);
 // A host that carries its own copy of config/ (the Python package's wheel) names it here; an
 // empty path: none. Configure time.
 void use_config_dir(const std::filesystem::path& dir);
