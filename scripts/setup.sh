@@ -17,7 +17,7 @@ APT_PACKAGES=(
   can-utils iproute2
   libbenchmark-dev libmsgpack-cxx-dev
   slurm-wlm munge
-  libcivetweb-dev libjs-dygraphs chromium chromium-driver python3-selenium
+  libboost-dev libjs-dygraphs chromium chromium-driver python3-selenium
   python3 python3-venv python3-matplotlib python3-numpy python3-scipy python3-can python3-msgpack
 )
 

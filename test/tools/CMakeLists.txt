@@ -100,6 +100,13 @@ add_test(NAME console_in_chromium
           $<TARGET_FILE:hil> ${CMAKE_CURRENT_BINARY_DIR}/console_work ${CMAKE_BINARY_DIR}/artefacts/console)
 set_tests_properties(console_in_chromium PROPERTIES LABELS hil-udp SKIP_RETURN_CODE 77 TIMEOUT 400)
 
+# The console against hostile local clients (slow reader, many connections, a 2 GB frame, a
+# rebinding Host/Origin pair), beside a real-time run on the UDP bus (netns, root; about 60 s).
+add_test(NAME console_hostile_clients
+  COMMAND ${HIL_SOURCE_DIR}/test/netns_run.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_console_hostile.py
+          $<TARGET_FILE:hil> ${HIL_SOURCE_DIR}/config/scenarios/steady.toml ${CMAKE_CURRENT_BINARY_DIR}/console_hostile)
+set_tests_properties(console_hostile_clients PROPERTIES LABELS hil-udp SKIP_RETURN_CODE 77 TIMEOUT 300)
+
 add_executable(test_console_lib test_console_lib.cpp)
 target_compile_definitions(test_console_lib PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")
 target_link_libraries(test_console_lib PRIVATE hil_console GTest::gtest_main hil_warnings)

@@ -1,17 +1,15 @@
 # The operator's tools: ParamSet from a script or the page (param_client), live faults into a
 # running bench (live_fault), operator actions into its telemetry (operator_log), and the console
-# that serves the page (civetweb: HTTP and WebSocket, Debian's libcivetweb-dev).
-# (Not find_package(civetweb): Debian's CMake file also imports /usr/bin/civetweb, a server in
-# another package, and fails without it. The library and its header are all we use.)
-find_path(CIVETWEB_INCLUDE_DIR civetweb.h REQUIRED)
-find_library(CIVETWEB_LIBRARY civetweb REQUIRED)
-add_library(hil_civetweb INTERFACE)
-target_include_directories(hil_civetweb SYSTEM INTERFACE "${CIVETWEB_INCLUDE_DIR}")
-target_link_libraries(hil_civetweb INTERFACE "${CIVETWEB_LIBRARY}")
-add_library(hil_console STATIC src/param_client.cpp src/live_fault.cpp src/operator_log.cpp src/console.cpp)
+# that serves the page (web_server: HTTP and WebSocket on Boost.Beast and Asio, header-only, from
+# Debian's libboost-dev; docs/dependencies.md says why not CivetWeb any more).
+find_package(Boost 1.74 REQUIRED)
+find_package(Threads REQUIRED)
+add_library(hil_console STATIC src/param_client.cpp src/live_fault.cpp src/operator_log.cpp src/web_server.cpp
+  src/console.cpp)
 target_include_directories(hil_console PUBLIC include)
+target_compile_definitions(hil_console PRIVATE BOOST_ASIO_NO_DEPRECATED BOOST_BEAST_USE_STD_STRING_VIEW)
 target_link_libraries(hil_console PUBLIC hil_ecu_config hil_can_bus hil_telemetry hil_runtime
-  PRIVATE hil_civetweb tomlplusplus::tomlplusplus hil_warnings)
+  PRIVATE Boost::headers Threads::Threads tomlplusplus::tomlplusplus hil_warnings)
 
 # The page, with the plotting library it uses (dygraphs, from Debian's libjs-dygraphs) copied next
 # to it at build time: the console serves only these files, nothing comes from a CDN.

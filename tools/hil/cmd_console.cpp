@@ -30,7 +30,10 @@ void add_console_command(CLI::App& app) {
   o->faults = runtime::default_config_dir().parent_path() / "test" / "hil" / "faults";
   o->out = "runs";
   auto* cmd = app.add_subcommand("console", "Operator console: live traces, instruments, parameters, runs, faults");
-  cmd->add_option("--bind", o->bind, "address to serve on (127.0.0.1: this machine only)")->capture_default_str();
+  cmd->add_option("--bind", o->bind,
+                  "one IPv4 or IPv6 address to serve on (127.0.0.1: this machine only; 0.0.0.0 or ::: every network, "
+                  "with a warning)")
+      ->capture_default_str();
   cmd->add_option("--port", o->port, "TCP port (0: any free one)")->check(CLI::Range(0, 65535))->capture_default_str();
   cmd->add_flag("--write", o->write,
                 "allow changes (parameters, runs, faults): the printed URL carries the session's token");
@@ -69,6 +72,15 @@ void add_console_command(CLI::App& app) {
     }
     std::printf("console: %s\n", c->url().c_str());
     std::fflush(stdout);
+    if (c->network_reachable()) {
+      std::fprintf(stderr,
+                   "hil console: warning: --bind %s serves the console to the network, in plain HTTP: its data%s "
+                   "cross the network unencrypted and anyone who can reach the port sees the bench. For a browser "
+                   "on another machine prefer an SSH tunnel to 127.0.0.1 (docs/console.md, \"From another "
+                   "machine\"). Addresses:\n",
+                   o->bind.c_str(), o->write && o->replay.empty() ? " and the session token" : "");
+      for (const auto& u : c->urls()) std::fprintf(stderr, "  %s\n", u.c_str());
+    }
     std::fprintf(
         stderr, "hil console: %s%s; Ctrl-C stops it\n",
         o->replay.empty() ? ("attached to " + o->lcm_url).c_str() : ("replaying " + o->replay.string()).c_str(),

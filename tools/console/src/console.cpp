@@ -1,15 +1,15 @@
 #include "hil/console/console.hpp"
 
-#include <civetweb.h>
-
 #include <algorithm>
 #include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <csignal>
 #include <cstdio>
 #include <ctime>
+#include <deque>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -33,6 +33,7 @@
 #include "hil/runtime/process.hpp"
 #include "hil/runtime/stop.hpp"
 #include "hil/runtime/toml_reader.hpp"
+#include "web_server.hpp"
 
 namespace hil::console {
 
@@ -44,7 +45,6 @@ namespace {
 constexpr const char* kEcuStates[] = {"Init", "Run", "Safe"};
 constexpr const char* kFaultFlagBits[] = {"SensorTimeout", "CrcError",    "CounterError",    "Watchdog",
                                           "SensorInvalid", "TaskOverrun", "OutputSaturated", "SignalOutOfRange"};
-constexpr std::size_t kMaxMessageBytes = std::size_t{64} * 1024;  // a request is a few hundred bytes
 
 std::string random_token() {
   std::array<unsigned char, 16> b{};
@@ -87,17 +87,58 @@ struct Series {
   void clear() {
     for (auto* v : all()) v->clear();
   }
-  void append(Series& more) {
-    const auto a = all(), b = more.all();
-    for (std::size_t i = 0; i < a.size(); ++i) a[i]->insert(a[i]->end(), b[i]->begin(), b[i]->end());
-  }
-  void drop_front(std::size_t n) {
-    for (auto* v : all()) v->erase(v->begin(), v->begin() + static_cast<std::ptrdiff_t>(std::min(n, v->size())));
-  }
 };
 
 constexpr std::size_t kHistorySamples = 60000;  // 10 min at 100 Hz, what a page keeps too
 constexpr std::size_t kHistoryActions = 1000;
+constexpr std::size_t kMaxReqEcho = 64;        // a request's "req" is echoed if a number or a string this short
+constexpr double kPublicReadInterval_s = 0.1;  // ParamSet reads without the token: at most 10 a second
+
+// Requests handled one at a time, in order, on a thread of their own: the write token's holders
+// have one lane and everyone else another, so that nothing a page without the token asks for
+// delays an operator's request.
+class Lane {
+ public:
+  using Job = std::function<void()>;
+  Lane() : thread_([this] { loop(); }) {}
+  ~Lane() {
+    {
+      std::lock_guard<std::mutex> lk(mu_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+  }
+  Lane(const Lane&) = delete;
+  Lane& operator=(const Lane&) = delete;
+  void post(Job job) {
+    {
+      std::lock_guard<std::mutex> lk(mu_);
+      jobs_.push_back(std::move(job));
+    }
+    cv_.notify_one();
+  }
+
+ private:
+  void loop() {
+    for (;;) {
+      Job job;
+      {
+        std::unique_lock<std::mutex> lk(mu_);
+        cv_.wait(lk, [this] { return stop_ || !jobs_.empty(); });
+        if (stop_) return;
+        job = std::move(jobs_.front());
+        jobs_.pop_front();
+      }
+      job();
+    }
+  }
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<Job> jobs_;
+  bool stop_ = false;
+  std::thread thread_;
+};
 
 Json timing_json(const hil_lcm::rt_stats_t& r) {
   return Json{{"overruns", r.overruns},
@@ -113,8 +154,7 @@ Json timing_json(const hil_lcm::rt_stats_t& r) {
 struct Console::Impl {
   ConsoleOptions o;
   std::string token;
-  mg_context* ctx = nullptr;
-  int port = 0;
+  std::unique_ptr<WebServer> server;
   bool replay = false;
   std::vector<std::string> scenarios;
   std::vector<CatalogueFault> faults;
@@ -146,12 +186,6 @@ struct Console::Impl {
   double replay_position = 0.0;
   bool replay_done = false;
 
-  // The page connections, and what a page that connects is sent first (under clients_mu).
-  std::mutex clients_mu;
-  std::set<mg_connection*> clients;
-  Series history;
-  std::vector<std::string> action_history;
-
   // ParamSet (its own lock: a request waits up to the timeout, runs and faults need not).
   std::mutex params_mu;
   std::unique_ptr<ParamClient> params;
@@ -164,23 +198,12 @@ struct Console::Impl {
 
   std::thread feed, publisher;
   std::atomic<bool> stop{false};
+  // Requests: the token holders' lane and everyone else's (declared last: joined first).
+  std::chrono::steady_clock::time_point next_public_read{};
+  std::unique_ptr<Lane> operator_lane, public_lane;
 
-  // ---- sending ----
-  static void send_to(mg_connection* c, const std::string& text) {
-    mg_lock_connection(c);
-    (void)mg_websocket_write(c, MG_WEBSOCKET_OPCODE_TEXT, text.data(), text.size());
-    mg_unlock_connection(c);
-  }
-  void broadcast(const std::string& text) {
-    std::lock_guard<std::mutex> lk(clients_mu);
-    for (auto* c : clients) send_to(c, text);
-  }
-  void broadcast_action(const std::string& text) {
-    std::lock_guard<std::mutex> lk(clients_mu);
-    for (auto* c : clients) send_to(c, text);
-    action_history.push_back(text);
-    if (action_history.size() > kHistoryActions) action_history.erase(action_history.begin());
-  }
+  // ---- sending (the server queues; nothing here blocks on a page) ----
+  void broadcast_action(const std::string& text) { server->broadcast(WebServer::Kind::kEvent, text); }
 
   // ---- telemetry ----
   void on_plant(const hil_lcm::plant_state_t& m) {
@@ -295,10 +318,9 @@ struct Console::Impl {
         .dump();
   }
 
-  // The samples since the last call to every page, kept in the history a page that connects later
-  // is sent first (the clients' lock held throughout: a page gets each sample once, in order).
+  // The samples since the last call to every page (the server keeps them for a page that connects
+  // later: a page gets each sample once, in order).
   void publish_data() {
-    std::lock_guard<std::mutex> lk(clients_mu);
     Series s;
     bool was_reset = false;
     {
@@ -307,17 +329,9 @@ struct Console::Impl {
       was_reset = reset;
       reset = false;
     }
-    if (was_reset) {
-      history.clear();
-      for (auto* c : clients) send_to(c, R"({"type":"reset"})");
-    }
+    if (was_reset) server->broadcast(WebServer::Kind::kReset, R"({"type":"reset"})");
     if (s.t.empty()) return;
-    const auto text = data_json(s);
-    for (auto* c : clients) send_to(c, text);
-    history.append(s);
-    if (history.t.size() > kHistorySamples + kHistorySamples / 8) {
-      history.drop_front(history.t.size() - kHistorySamples);
-    }
+    server->broadcast(WebServer::Kind::kData, data_json(s), s.t.size());
   }
 
   Json run_json() {
@@ -405,7 +419,7 @@ struct Console::Impl {
       publish_data();
       if (std::chrono::steady_clock::now() >= next_status) {
         next_status += std::chrono::milliseconds(200);
-        broadcast(status_message());
+        server->broadcast(WebServer::Kind::kStatus, status_message());
         reap_child();
       }
     }
@@ -439,20 +453,22 @@ struct Console::Impl {
     if (ended) action("run ended: hil run exit " + std::to_string(*ended) + " (" + run_folder.string() + ")", *ended);
   }
 
-  Json reply(const Json& req, bool ok, const std::string& text) {
+  static Json reply(const Json& req, bool ok, const std::string& text) {
     Json r{{"type", "reply"}, {"ok", ok}, {"text", text}};
     if (req.is_object() && req.contains("req")) r["req"] = req["req"];
     return r;
   }
 
+  [[nodiscard]] bool is_token(const std::string& t) const { return !token.empty() && same_token(t, token); }
+  [[nodiscard]] bool carries_token(const Json& req) const {
+    const auto it = req.find("token");
+    return it != req.end() && it->is_string() && is_token(it->get<std::string>());
+  }
   // Why a write request is not allowed, or empty.
   std::string write_refusal(const Json& req) {
     if (replay) return "a replay: there is no bench to control";
     if (!o.write) return "this console is read-only (start it with --write)";
-    const auto it = req.find("token");
-    if (it == req.end() || !it->is_string() || !same_token(it->get<std::string>(), token)) {
-      return "the session token is missing or wrong (open the URL the console printed)";
-    }
+    if (!carries_token(req)) return "the session token is missing or wrong (open the URL the console printed)";
     return {};
   }
 
@@ -577,7 +593,8 @@ struct Console::Impl {
     return reply(req, a.code == 0, a.text);
   }
 
-  Json handle(const std::string& text) {
+  // A page's request, on its lane (`from_public`: from a page without the token).
+  Json handle(const std::string& text, bool from_public) {
     Json req;
     try {
       req = Json::parse(text);
@@ -587,9 +604,31 @@ struct Console::Impl {
     if (!req.is_object() || !req.contains("op") || !req["op"].is_string()) {
       return Json{{"type", "error"}, {"text", "a request is an object with \"op\" (a string)"}};
     }
+    if (const auto it = req.find("req");
+        it != req.end() &&
+        !(it->is_number() || (it->is_string() && it->get_ref<const std::string&>().size() <= kMaxReqEcho))) {
+      return Json{{"type", "error"},
+                  {"text", "\"req\": a number, or a string of at most " + std::to_string(kMaxReqEcho) + " characters"}};
+    }
     const auto op = req["op"].get<std::string>();
     try {
-      if (op == "get") return handle_param(req, false);
+      if (op == "get") {
+        // With write access a read needs the token too: it takes the ParamSet lane an operator's
+        // set waits on, and puts a request on the ECU's bus.
+        if (o.write && !replay && !carries_token(req)) {
+          return reply(req, false,
+                       "the session token is missing or wrong: on a console with --write, reading a parameter "
+                       "needs it too (open the URL the console printed)");
+        }
+        if (from_public) {  // read-only console: at most 10 reads a second from the pages without the token
+          const auto now = std::chrono::steady_clock::now();
+          if (next_public_read > now) std::this_thread::sleep_for(next_public_read - now);
+          next_public_read =
+              std::max(now, next_public_read) + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                    std::chrono::duration<double>(kPublicReadInterval_s));
+        }
+        return handle_param(req, false);
+      }
       if (op != "set" && op != "start" && op != "stop" && op != "fault") {
         return Json{{"type", "error"}, {"text", "unknown op \"" + op + "\" (set, get, start, stop, fault)"}};
       }
@@ -603,95 +642,18 @@ struct Console::Impl {
     }
   }
 
-  // ---- civetweb callbacks ----
-  static int on_http(mg_connection* c, void* cb) {
-    auto* self = static_cast<Impl*>(cb);
-    const auto* ri = mg_get_request_info(c);
-    const std::string method = ri->request_method != nullptr ? ri->request_method : "";
-    const std::string uri = ri->local_uri != nullptr ? ri->local_uri : "/";
-    if (method != "GET" && method != "HEAD") {
-      mg_send_http_error(c, 405, "%s", "only GET");
-      return 405;
-    }
-    static const std::map<std::string, std::pair<std::string, std::string>> files = {
-        {"/", {"index.html", "text/html; charset=utf-8"}},
-        {"/index.html", {"index.html", "text/html; charset=utf-8"}},
-        {"/console.js", {"console.js", "text/javascript; charset=utf-8"}},
-        {"/console.css", {"console.css", "text/css; charset=utf-8"}},
-        {"/dygraph.js", {"dygraph.js", "text/javascript; charset=utf-8"}},
-        {"/dygraph.css", {"dygraph.css", "text/css; charset=utf-8"}}};
-    const auto it = files.find(uri);
-    if (it == files.end()) {
-      mg_send_http_error(c, 404, "%s", "no such page");
-      return 404;
-    }
-    std::ifstream in(self->o.assets / it->second.first, std::ios::binary);
-    if (!in) {
-      mg_send_http_error(c, 500, "the console's file %s is missing", it->second.first.c_str());
-      return 500;
-    }
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    const std::string body = ss.str();
-    mg_response_header_start(c, 200);
-    mg_response_header_add(c, "Content-Type", it->second.second.c_str(), -1);
-    mg_response_header_add(c, "Content-Length", std::to_string(body.size()).c_str(), -1);
-    mg_response_header_add(c, "Cache-Control", "no-store", -1);
-    mg_response_header_add(c, "X-Content-Type-Options", "nosniff", -1);
-    mg_response_header_add(c, "X-Frame-Options", "DENY", -1);
-    mg_response_header_add(
-        c, "Content-Security-Policy",
-        "default-src 'self'; connect-src 'self'; img-src 'self' data: blob:; style-src 'self' 'unsafe-inline'; "
-        "frame-ancestors 'none'",
-        -1);
-    mg_response_header_send(c);
-    if (method == "GET") mg_write(c, body.data(), body.size());
-    return 200;
-  }
-
-  static int on_ws_connect(const mg_connection* c, void* /*cb*/) {
-    const char* origin = mg_get_header(c, "Origin");
-    const char* host = mg_get_header(c, "Host");
-    if (origin != nullptr && (host == nullptr || std::string(origin) != std::string("http://") + host)) {
-      std::fprintf(stderr, "console: refused a WebSocket from origin %s (not http://%s)\n", origin,
-                   host != nullptr ? host : "?");
-      return 1;  // refused (civetweb answers 403... or closes)
-    }
-    return 0;
-  }
-  static void on_ws_ready(mg_connection* c, void* cb) {
-    auto* self = static_cast<Impl*>(cb);
-    const auto hello = self->hello_message();  // (takes bench_mu: before clients_mu)
-    std::lock_guard<std::mutex> lk(self->clients_mu);
-    send_to(c, hello);
-    if (!self->history.t.empty()) send_to(c, data_json(self->history));
-    for (const auto& a : self->action_history) send_to(c, a);
-    self->clients.insert(c);
-  }
-  static int on_ws_data(mg_connection* c, int flags, char* data, std::size_t len, void* cb) {
-    auto* self = static_cast<Impl*>(cb);
-    const int opcode = flags & 0x0F;
-    if (opcode == MG_WEBSOCKET_OPCODE_CONNECTION_CLOSE) return 0;
-    if (opcode == MG_WEBSOCKET_OPCODE_PING || opcode == MG_WEBSOCKET_OPCODE_PONG) return 1;
-    if (opcode != MG_WEBSOCKET_OPCODE_TEXT) {
-      send_to(c, Json{{"type", "error"}, {"text", "only text messages (JSON)"}}.dump());
-      return 1;
-    }
-    if (len > kMaxMessageBytes) {
-      send_to(c, Json{{"type", "error"}, {"text", "message too long"}}.dump());
-      return 1;
-    }
-    send_to(c, self->handle(std::string(data, len)).dump(-1, ' ', false, Json::error_handler_t::replace));
-    return 1;
-  }
-  static void on_ws_close(const mg_connection* c, void* cb) {
-    auto* self = static_cast<Impl*>(cb);
-    std::lock_guard<std::mutex> lk(self->clients_mu);
-    self->clients.erase(const_cast<mg_connection*>(c));  // NOLINT(cppcoreguidelines-pro-type-const-cast)
-  }
-  static int on_log(const mg_connection* /*c*/, const char* message) {
-    std::fprintf(stderr, "console: http: %s\n", message);
-    return 1;
+  // ---- the server's callbacks (on its thread: nothing here blocks) ----
+  void on_request(WebServer::ClientId id, bool holds_token, std::string text) {
+    auto& lane = holds_token ? *operator_lane : *public_lane;
+    lane.post([this, id, pub = !holds_token, text = std::move(text)] {
+      std::string answer;
+      try {
+        answer = handle(text, pub).dump(-1, ' ', false, Json::error_handler_t::replace);
+      } catch (const std::exception& e) {
+        answer = Json{{"type", "error"}, {"text", e.what()}}.dump(-1, ' ', false, Json::error_handler_t::replace);
+      }
+      server->reply(id, std::move(answer));
+    });
   }
 };
 
@@ -725,38 +687,52 @@ Console::Console(ConsoleOptions options) : impl_(std::make_unique<Impl>()) {
   if (s.o.write && !s.replay) s.token = random_token();
   if (!s.replay) s.log = std::make_unique<OperatorLog>(s.o.lcm_url);
 
-  mg_init_library(MG_FEATURES_WEBSOCKET);
-  const std::string ports = s.o.bind + ":" + std::to_string(s.o.port);
-  const char* mg_options[] = {"listening_ports",      ports.c_str(), "num_threads", "16",
-                              "websocket_timeout_ms", "3600000",     nullptr};
-  mg_callbacks cb{};
-  cb.log_message = &Impl::on_log;
-  s.ctx = mg_start(&cb, &s, mg_options);
-  if (s.ctx == nullptr) {
-    throw std::runtime_error("cannot serve on " + ports + " (the port taken, or no such address?)");
-  }
-  std::array<mg_server_port, 4> sp{};
-  if (mg_get_server_ports(s.ctx, static_cast<int>(sp.size()), sp.data()) > 0) s.port = sp[0].port;
-  mg_set_request_handler(s.ctx, "/", &Impl::on_http, &s);
-  mg_set_websocket_handler(s.ctx, "/ws", &Impl::on_ws_connect, &Impl::on_ws_ready, &Impl::on_ws_data,
-                           &Impl::on_ws_close, &s);
+  const auto& a = s.o.assets;
+  std::map<std::string, WebFile> files = {{"/", {a / "index.html", "text/html; charset=utf-8"}},
+                                          {"/index.html", {a / "index.html", "text/html; charset=utf-8"}},
+                                          {"/console.js", {a / "console.js", "text/javascript; charset=utf-8"}},
+                                          {"/console.css", {a / "console.css", "text/css; charset=utf-8"}},
+                                          {"/dygraph.js", {a / "dygraph.js", "text/javascript; charset=utf-8"}},
+                                          {"/dygraph.css", {a / "dygraph.css", "text/css; charset=utf-8"}}};
+  WebServer::Handlers h;
+  h.hello = [&s](bool /*holds_token*/) { return s.hello_message(); };
+  h.request = [&s](WebServer::ClientId id, bool holds_token, std::string text) {
+    s.on_request(id, holds_token, std::move(text));
+  };
+  h.is_token = [&s](const std::string& t) { return s.is_token(t); };
+  s.operator_lane = std::make_unique<Lane>();
+  s.public_lane = std::make_unique<Lane>();
+  s.server = std::make_unique<WebServer>(s.o.bind, s.o.port, std::move(files), std::move(h), WebLimits{},
+                                         kHistorySamples, kHistoryActions);
 }
 
 Console::~Console() {
   auto& s = *impl_;
   s.stop = true;
+  if (s.server) s.server->stop();  // no page is served from here on
+  s.operator_lane.reset();         // (a request under way ends within its timeout)
+  s.public_lane.reset();
   if (s.feed.joinable()) s.feed.join();
   if (s.publisher.joinable()) s.publisher.join();
-  if (s.ctx != nullptr) mg_stop(s.ctx);
 }
 
-std::string Console::url() const {
+std::vector<std::string> Console::urls() const {
   const auto& s = *impl_;
-  std::string u =
-      "http://" + (s.o.bind == "0.0.0.0" ? std::string("127.0.0.1") : s.o.bind) + ":" + std::to_string(s.port) + "/";
-  if (!s.token.empty()) u += "?token=" + s.token;
-  return u;
+  std::vector<std::string> out;
+  for (const auto& h : s.server->hosts()) {
+    out.push_back("http://" + h + "/" + (s.token.empty() ? std::string() : "?token=" + s.token));
+  }
+  if (!s.server->loopback_only()) {  // the network's address first: the console is served there
+    std::stable_partition(out.begin(), out.end(), [](const std::string& u) {
+      return u.rfind("http://127.", 0) != 0 && u.rfind("http://[::1]", 0) != 0;
+    });
+  }
+  return out;
 }
+
+std::string Console::url() const { return urls().front(); }
+
+bool Console::network_reachable() const { return !impl_->server->loopback_only(); }
 
 void Console::run() {
   auto& s = *impl_;
@@ -781,6 +757,7 @@ void Console::run() {
   });
   s.publisher = std::thread([&s] { s.publish_loop(); });
   while (!runtime::stop_requested()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  s.server->stop();
   {
     std::lock_guard<std::mutex> lk(s.bench_mu);
     if (s.child && s.child->running()) {

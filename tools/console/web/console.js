@@ -493,8 +493,10 @@
   }
 
   // ---------------------------------------------------------------- socket
+  // The token goes with the WebSocket too: the console keeps slots and a request lane for its holders.
   function wsUrl() {
-    return (location.protocol === 'https:' ? 'wss://' : 'ws://') + location.host + '/ws';
+    return (location.protocol === 'https:' ? 'wss://' : 'ws://') + location.host + '/ws' +
+      (token ? '?token=' + encodeURIComponent(token) : '');
   }
 
   function setConnected(on) {
@@ -645,6 +647,10 @@
           onErrorReply(msg);
           break;
         case 'reset': clearSeries(); state.ecuSeen = false; break;
+        case 'dropped':  // the console dropped data batches this page did not read in time
+          showError('this page read too slowly: the console dropped ' + String(msg.batches) +
+            ' data batches (' + String(msg.total) + ' in all); the traces have a gap there');
+          break;
         default: break;
       }
     } catch (e) {

@@ -1,5 +1,5 @@
 // `hil console`: the bench's operator console (docs/console.md), a page served on this machine
-// (civetweb: HTTP and a WebSocket) that attaches to a running bench through its LCM telemetry, or
+// (Boost.Beast: HTTP and a WebSocket) that attaches to a running bench through its LCM telemetry, or
 // replays a recorded run at a chosen speed: live traces, instruments, every ECU parameter through
 // ParamSet, start and stop of a run from a scenario, live faults from the catalogue. Every operator
 // action goes into the bench's telemetry (OperatorLog). Read-only unless started with write
@@ -10,12 +10,13 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace hil::console {
 
 struct ConsoleOptions {
-  std::string bind = "127.0.0.1";
-  int port = 8765;  // 0: any free port
+  std::string bind = "127.0.0.1";  // one IPv4 or IPv6 address
+  int port = 8765;                 // 0: any free port
   bool write = false;
   std::string can = "vcan0";        // where ParamSet goes (the ECU's bus: --ecu-can of the run if it has one)
   std::string run_can;              // the plant's bus for a run the console starts (default: can)
@@ -42,8 +43,12 @@ class Console {
   Console(const Console&) = delete;
   Console& operator=(const Console&) = delete;
 
-  // The page's address (with ?token=... when the console has write access).
-  [[nodiscard]] std::string url() const;
+  // The page's address (with ?token=... when the console has write access): for a wildcard bind,
+  // one per address of this machine, the network's first.
+  [[nodiscard]] std::vector<std::string> urls() const;
+  [[nodiscard]] std::string url() const;  // urls().front()
+  // Whether it is served on more than the loopback interface.
+  [[nodiscard]] bool network_reachable() const;
   // Serves until runtime::stop_requested() (SIGINT / SIGTERM); stops a run it started.
   void run();
 
