@@ -14,7 +14,6 @@ log "running the paper's experiments (results in $RESULTS)"
 # shellcheck disable=SC2086
 # hil paper writes table.txt itself (the table alone; the timing goes to stdout after it). Its runs
 # go to every core (-j, default the CPUs available); an interrupted job resumes where it stopped.
+# It also draws the figures (tools/plots/plot_paper.py).
 "$BUILD_DIR/tools/hil/hil" paper --out "$RESULTS" ${HIL_PAPER_ARGS:-}
-log "plotting"
-/usr/bin/python3 "$ROOT/tools/plots/plot_paper.py" "$RESULTS"
 log "done: $RESULTS/table.txt, $RESULTS/*.png, $RESULTS/metrics.json"

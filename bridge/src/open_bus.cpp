@@ -33,7 +33,7 @@ std::string bus_setup_hint(const std::string& spec) {
     return "  the UDP bus needs a multicast route; on a machine with no network (as root):\n"
            "    ip link set lo multicast on; ip route add 224.0.0.0/4 dev lo\n"
            "  or run everything in a private network namespace, where multicast cannot leave the machine:\n"
-           "    ../shared/tools/netns/run-in-netns.sh hil run ... --can udp\n";
+           "    test/netns_run.sh hil run ... --can udp      (test/netns_run.sh: in this repository)\n";
   }
   return "  create a virtual one (as root):\n    modprobe vcan\n    ip link add dev " + spec +
          " type vcan\n    ip link set up " + spec +

@@ -221,7 +221,7 @@ void set_option(int fd, int level, int option, const void* value, socklen_t size
 
 constexpr const char* kRouteHint =
     "a host with no network needs a multicast route: ip link set lo multicast on; ip route add 224.0.0.0/4 dev lo "
-    "(or run in a private namespace: ../shared/tools/netns/run-in-netns.sh)";
+    "(or run in a private namespace: this repository's test/netns_run.sh COMMAND)";
 
 int parse_int(const std::string& text, const std::string& what, long lo, long hi) {
   std::size_t used = 0;

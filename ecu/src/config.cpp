@@ -64,12 +64,14 @@ EcuConfig::Section read_controller_section(TomlReader& root, const std::string& 
 }  // namespace
 
 EcuConfig load_ecu_config(const std::filesystem::path& path, std::vector<runtime::ParamDoc>* docs,
-                          const std::vector<std::pair<std::string, double>>* overrides) {
+                          const std::vector<std::pair<std::string, double>>* overrides,
+                          const std::string& overrides_from) {
   // Overrides of the ECU's own keys go through the reader (typos are errors there); those of a
   // controller's are checked against its table when it is built.
   std::vector<std::pair<std::string, double>> own;
   EcuConfig c{};
   c.path = path;
+  c.overrides_from = overrides_from;
   for (const auto& o : overrides != nullptr ? *overrides : std::vector<std::pair<std::string, double>>{}) {
     const auto dot = o.first.find('.');
     if (dot != std::string::npos && !is_ecu_section(o.first.substr(0, dot))) {
@@ -157,7 +159,7 @@ std::vector<double> controller_parameters(const EcuConfig& ecu, const Controller
   for (const auto& [dotted, value] : ecu.controller_overrides) {
     const auto dot = dotted.find('.');
     if (dotted.substr(0, dot) != section) continue;
-    set(dotted.substr(dot + 1), value, ecu.path.string() + ": override " + dotted);
+    set(dotted.substr(dot + 1), value, ecu.overrides_from + " " + dotted);
   }
   return v;
 }
@@ -183,8 +185,7 @@ void check_controller_sections(const EcuConfig& ecu, std::span<const ControllerT
   }
   for (const auto& [dotted, value] : ecu.controller_overrides) {
     if (!known(dotted.substr(0, dotted.find('.')))) {
-      throw ConfigError(ecu.path.string() + ": override " + dotted + ": no such key (the ECU's controllers: " + names +
-                        ")");
+      throw ConfigError(ecu.overrides_from + " " + dotted + ": no such key (the ECU's controllers: " + names + ")");
     }
   }
 }

@@ -9,6 +9,7 @@
 #include <set>
 
 #include "hil/ecu/builtins.hpp"
+#include "hil/runtime/names.hpp"
 #include "hil/runtime/toml_reader.hpp"
 
 namespace hil::ecu {
@@ -163,7 +164,7 @@ ControllerType ControllerType::resolve(std::string_view spec, const fs::path& ba
   }
   if (!is_plugin_spec(spec)) {
     for (std::size_t i = 0; i < builtin_descriptors().size(); ++i) {
-      if (spec == builtin_descriptors()[i]->name) return builtin(i);
+      if (runtime::same_name(spec, builtin_descriptors()[i]->name)) return builtin(i);  // (fuzzy_pid is fuzzy-pid)
     }
     std::string known;
     for (const auto* d : builtin_descriptors()) known += std::string(d->name) + ", ";

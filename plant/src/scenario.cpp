@@ -98,7 +98,8 @@ Scenario load_scenario_at_depth(const std::filesystem::path& path, int depth) {
   const auto dir = path.parent_path();
   bool have_base = false;
   if (root.has("base")) {
-    const std::filesystem::path base = dir / root.any_string("base", "the scenario this one is based on");
+    const std::filesystem::path base = runtime::resolve_base(
+        path, root.any_string("base", "the scenario this one is based on (relative to this file)"));
     if (depth >= 8) {
       throw ConfigError(root.where("base") + ": scenarios based on each other more than 8 deep (a cycle?)");
     }

@@ -137,13 +137,27 @@ toml::table parse_layered_one(const std::filesystem::path& path) {
   }
 }
 
+// A file's `base`: relative to the folder of the file that names it, else to the bench's config
+// folder (so that `base = "scenarios/steady.toml"` serves a file kept anywhere).
+std::filesystem::path base_path_of(const std::filesystem::path& file, const std::string& base) {
+  const std::filesystem::path b(base);
+  auto next_to = (file.parent_path() / b).lexically_normal();
+  if (b.is_absolute() || std::filesystem::exists(next_to)) return next_to;
+  auto in_config = (default_config_dir() / b).lexically_normal();
+  if (std::filesystem::exists(in_config)) return in_config;
+  throw ConfigError(file.string() + ": base = \"" + base +
+                    "\": no such file, neither relative to this file's folder (" +
+                    std::filesystem::absolute(next_to).lexically_normal().string() +
+                    ") nor to the bench's config folder (" + in_config.string() + "; HIL_CONFIG_DIR sets it)");
+}
+
 toml::table parse_layered(const std::filesystem::path& path, int depth) {
   toml::table t = parse_layered_one(path);
   const auto* base = t.get("base");
   if (base == nullptr) return t;
   if (!base->is_string()) throw ConfigError(path.string() + ": base: expected a file name (a string)");
   if (depth >= 8) throw ConfigError(path.string() + ": base: files based on each other more than 8 deep (a cycle?)");
-  const auto base_path = (path.parent_path() / std::filesystem::path(base->as_string()->get())).lexically_normal();
+  const auto base_path = base_path_of(path, base->as_string()->get());
   toml::table merged = parse_layered(base_path, depth + 1);
   t.erase("base");
   merge_over(merged, t);
@@ -152,13 +166,17 @@ toml::table parse_layered(const std::filesystem::path& path, int depth) {
 
 }  // namespace
 
+std::filesystem::path resolve_base(const std::filesystem::path& file, const std::string& base) {
+  return base_path_of(file, base);
+}
+
 std::vector<std::filesystem::path> layered_files(const std::filesystem::path& path) {
   std::vector<std::filesystem::path> out{path};
   for (int depth = 0; depth < 8; ++depth) {
     const toml::table t = parse_layered_one(out.back());
     const auto* base = t.get("base");
     if (base == nullptr || !base->is_string()) break;
-    out.push_back((out.back().parent_path() / std::filesystem::path(base->as_string()->get())).lexically_normal());
+    out.push_back(base_path_of(out.back(), base->as_string()->get()));
   }
   return out;
 }

@@ -107,6 +107,12 @@ add_test(NAME console_hostile_clients
           $<TARGET_FILE:hil> ${HIL_SOURCE_DIR}/config/scenarios/steady.toml ${CMAKE_CURRENT_BINARY_DIR}/console_hostile)
 set_tests_properties(console_hostile_clients PROPERTIES LABELS hil-udp SKIP_RETURN_CODE 77 TIMEOUT 300)
 
+# A newcomer's first hour (issue 25): each stumbling block, typed from an empty folder (netns, root).
+add_test(NAME newcomer_first_hour
+  COMMAND ${HIL_SOURCE_DIR}/test/netns_run.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_newcomer.py
+          ${CMAKE_BINARY_DIR} ${HIL_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/newcomer)
+set_tests_properties(newcomer_first_hour PROPERTIES LABELS hil-udp SKIP_RETURN_CODE 77 TIMEOUT 300)
+
 add_executable(test_console_lib test_console_lib.cpp)
 target_compile_definitions(test_console_lib PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")
 target_link_libraries(test_console_lib PRIVATE hil_console GTest::gtest_main hil_warnings)

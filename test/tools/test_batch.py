@@ -61,7 +61,7 @@ def main():
           f"{ids[:3]}")
 
     # The paper's experiments (series, bands, first-seed files) with -j 1 and -j 2.
-    paper = [hil, "paper", "--duration", "8", "--seeds", "2", "--progress", "none"]
+    paper = [hil, "paper", "--duration", "8", "--seeds", "2", "--progress", "none", "--no-plots"]
     q1 = run(paper + ["--out", os.path.join(work, "paper1"), "-j", "1"])
     q2 = run(paper + ["--out", os.path.join(work, "paper2"), "-j", "2"])
     files = ["table.txt", "metrics.json", "a_smc_band.csv", "b_fuzzy_pid_band.csv", "a_smc.csv"]

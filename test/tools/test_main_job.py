@@ -35,10 +35,8 @@ def main():
     missing = [f"{e}_{r}{x}" for e in "ab" for r in rows for x in (".csv", "_band.csv", ".lcm")
                if f"{e}_{r}{x}" not in files]
     checks.append(("one CSV, one band and one LCM log per row", not missing, f"missing {missing}"))
-    q = subprocess.run(["/usr/bin/python3", os.path.join(src, "tools", "plots", "plot_paper.py"), work],
-                       capture_output=True, text=True, timeout=300)
     pngs = sorted(f for f in os.listdir(work) if f.endswith(".png"))
-    checks.append(("the plots are written", q.returncode == 0 and len(pngs) == 4, f"{pngs} {q.stderr.strip()[-200:]}"))
+    checks.append(("hil paper draws the figures", len(pngs) == 4, f"{pngs} {p.stderr.strip()[-200:]}"))
     r = subprocess.run([hil, "report", os.path.join(work, "a_smc.lcm"), "--json", "--no-plots"],
                        capture_output=True, text=True, timeout=300)
     rep = json.loads(r.stdout.strip().splitlines()[-1]) if r.stdout.strip() else {}

@@ -133,7 +133,7 @@ def main():
              "--scenario", os.path.join(scen, "paper_b_target_pulse_30s.toml"),
              "--duration", "10", "--seeds", "3", "--set", "smc.boundary_layer_psi=0.15,0.25",
              "--progress", "none"]
-    paper = [hil, "paper", "--duration", "6", "--seeds", "2", "--progress", "none"]
+    paper = [hil, "paper", "--duration", "6", "--seeds", "2", "--progress", "none", "--no-plots"]
     score = [hil, "score", "--controller", "pid", "--seeds", "2", "--progress", "none"]
     local = {}
     for name, cmd, files in (("sweep", sweep, ["sweep.txt", "sweep.json"]),

@@ -58,6 +58,36 @@ TEST(TelemetryLog, OfflineLogGivesTheInProcessMetricsExactly) {
   EXPECT_EQ(tools::metrics_json(m, "smc", "x"), tools::metrics_json(r.in_process, "smc", "x"));
 }
 
+// A capture left running over two runs (smc, then pid): two runs, each read on its own, and
+// with the metrics of that run alone; `hil report` asks which (--run).
+TEST(TelemetryLog, TwoRunsInOneLogAreToldApartAndReadOneByOne) {
+  const auto path = tmp("hil_test_two_runs.lcm");
+  const auto scenario = test::scenario("steady");
+  std::vector<tools::Metrics> alone;
+  {
+    bridge::LcmLogSink sink(path.string());
+    for (const char* c : {"smc", "pid"}) {
+      const auto run = tools::run_offline(test::plant_config(), ecu::load_ecu_config(test::config_dir() / "ecu.toml"),
+                                          scenario, c, test::ideal(), 1, &sink);
+      alone.push_back(tools::compute_metrics(run.plant.series, run.plant.soil_edges, run.plant.target_edges,
+                                             tools::MetricsSettings{}));
+    }
+  }
+  const auto all = tools::read_telemetry_log(path.string());
+  ASSERT_EQ(all.runs.size(), 2U);
+  EXPECT_EQ(all.runs[0], "steady/smc");
+  EXPECT_EQ(all.runs[1], "steady/pid");
+  for (std::size_t k = 0; k < 2; ++k) {
+    const auto one = tools::read_telemetry_log(path.string(), k + 1);
+    EXPECT_EQ(one.controller, k == 0 ? "smc" : "pid");
+    EXPECT_EQ(one.plant.size(), all.plant.size() / 2);
+    EXPECT_EQ(one.ecu.size(), all.ecu.size() / 2);
+    const auto m = tools::compute_metrics(one.plant, one.soil_edges, one.target_edges, tools::MetricsSettings{});
+    EXPECT_EQ(tools::metrics_json(m, "c", "x"), tools::metrics_json(alone[k], "c", "x"));
+  }
+  std::filesystem::remove(path);
+}
+
 TEST(TelemetryLog, TruncatedLogIsReportedWithWhatWasReadable) {
   const auto& r = recorded();
   std::ifstream in(r.log, std::ios::binary);

@@ -4,11 +4,15 @@ target_link_libraries(hil PRIVATE hil_can_bus hil_console)
 # `hil bench` counts allocations per control period (the counter interposes malloc: a relaxed
 # atomic increment per call, no measurable cost).
 target_link_libraries(hil PRIVATE hil_alloc_counter)
-# `hil run` starts the daemons from the build tree unless --plantd/--ecud say otherwise.
-target_compile_definitions(hil PRIVATE HIL_PLANTD_PATH="$<TARGET_FILE:plantd>" HIL_ECUD_PATH="$<TARGET_FILE:ecud>"
-  HIL_GATEWAYD_PATH="$<TARGET_FILE:hil-gatewayd>"
-  HIL_PLOT_SCRIPT="${HIL_SOURCE_DIR}/tools/plots/plot_paper.py"
-  HIL_CONSOLE_ASSETS="${HIL_CONSOLE_ASSETS}")
+# `hil run` and `hil test` start the daemons, and `hil console` serves its page, found relative
+# to hil itself (these paths, from hil's folder in the build tree; or beside it), so that a build
+# tree copied or moved elsewhere runs its own parts (commands.hpp: bench_part).
+target_compile_definitions(hil PRIVATE
+  HIL_PLANTD_REL="$<PATH:RELATIVE_PATH,$<TARGET_FILE:plantd>,$<TARGET_FILE_DIR:hil>>"
+  HIL_ECUD_REL="$<PATH:RELATIVE_PATH,$<TARGET_FILE:ecud>,$<TARGET_FILE_DIR:hil>>"
+  HIL_GATEWAYD_REL="$<PATH:RELATIVE_PATH,$<TARGET_FILE:hil-gatewayd>,$<TARGET_FILE_DIR:hil>>"
+  HIL_CONSOLE_ASSETS_REL="$<PATH:RELATIVE_PATH,${HIL_CONSOLE_ASSETS},$<TARGET_FILE_DIR:hil>>"
+  HIL_PLOT_SCRIPT="${HIL_SOURCE_DIR}/tools/plots/plot_paper.py")
 # `hil export --mcap` runs its writer with the venv's Python, on lcm-gen's Python types.
 target_compile_definitions(hil PRIVATE HIL_EXPORT_SCRIPT="${HIL_SOURCE_DIR}/tools/export/to_mcap.py"
   HIL_VENV_PYTHON="${HIL_CANTOOLS_PYTHON}" HIL_LCM_PYTHON_DIR="${HIL_LCM_PYTHON_DIR}"

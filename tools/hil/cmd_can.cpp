@@ -117,7 +117,7 @@ void add_can_commands(CLI::App& app) {
   auto* log = app.add_subcommand(
       "can-log", "Record a bus in candump -l's format (candump-DATE_TIME.log) until SIGINT/SIGTERM; any bus, UDP too");
   log->add_option("--can", l->can, bridge::kBusSpecHelp)->required();
-  log->add_option("--dir", l->dir, "folder of the log")->capture_default_str();
+  log->add_option("--dir", l->dir, "folder of the log (made if missing)")->capture_default_str();
   log->add_option("--name", l->name, "interface name written on each line (default: the bus's name)");
   log->add_option("--duration", l->duration_s, "stop after this many seconds (0: at SIGINT/SIGTERM)")
       ->check(runtime::float_range(0.0, runtime::kMaxSeconds));
@@ -131,6 +131,9 @@ void add_can_commands(CLI::App& app) {
     const std::time_t now = std::time(nullptr);
     std::strftime(stamp, sizeof stamp, "candump-%Y-%m-%d_%H%M%S.log", std::localtime(&now));
     const auto path = std::filesystem::path(l->dir) / stamp;
+    std::error_code mk;
+    std::filesystem::create_directories(l->dir, mk);  // as hil run, sweep and paper make theirs
+    if (mk) throw runtime::OutputError("hil can-log: cannot make the folder " + l->dir + ": " + mk.message());
     std::FILE* f = std::fopen(path.c_str(), "w");
     if (f == nullptr) {
       throw runtime::OutputError("hil can-log: cannot write " + path.string() + ": " + std::strerror(errno));

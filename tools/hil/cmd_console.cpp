@@ -58,7 +58,7 @@ void add_console_command(CLI::App& app) {
       ->capture_default_str();
   cmd->callback([o] {
     o->hil = runtime::self_executable();
-    o->assets = HIL_CONSOLE_ASSETS;
+    o->assets = bench_part(HIL_CONSOLE_ASSETS_REL, "web");
     if (!o->out.is_absolute()) o->out = std::filesystem::absolute(o->out);
     runtime::install_stop_handlers();
     std::unique_ptr<console::Console> c;

@@ -15,7 +15,7 @@ namespace hil::cli {
 void add_offline_command(CLI::App& app) {
   struct Options {
     std::string plant, ecu, scenario, controller = "smc", csv, lcm_log, lcm_url;
-    double publish_rate = 1000.0;
+    double publish_rate = 1000.0, duration_s = 0.0;
     bool json = false;
     BenchOptions bench;
   };
@@ -28,6 +28,8 @@ void add_offline_command(CLI::App& app) {
   cmd->add_option("--ecu-config", o->ecu, "controller tuning file")->capture_default_str();
   cmd->add_option("--scenario", o->scenario, "scenario file")->required();
   cmd->add_option("--controller", o->controller, kControllerHelp)->capture_default_str();
+  cmd->add_option("--duration", o->duration_s, "override the scenario's duration [s] (0: the scenario's)")
+      ->check(runtime::float_range_or(1e-3, 1e6, 0.0));  // as hil run's
   cmd->add_option("--csv", o->csv, "write the control-period series (the plant records) here");
   cmd->add_option("--lcm-log", o->lcm_log, "write the telemetry (the daemons' LCM messages) to this LCM log");
   cmd->add_option("--lcm-url", o->lcm_url,
@@ -42,7 +44,8 @@ void add_offline_command(CLI::App& app) {
   cmd->callback([o] {
     const auto plant_cfg = plant::load_plant_config(o->plant);
     const auto ecu_cfg = ecu::load_ecu_config(o->ecu);
-    const auto scenario = plant::load_scenario(o->scenario);
+    auto scenario = plant::load_scenario(o->scenario);
+    if (o->duration_s > 0) scenario.duration_s = o->duration_s;
     const auto profile = load_bench_profile(o->bench);
     std::unique_ptr<bridge::TelemetrySink> sink;
     if (!o->lcm_log.empty()) sink = std::make_unique<bridge::LcmLogSink>(o->lcm_log);

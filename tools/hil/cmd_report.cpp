@@ -16,6 +16,7 @@
 #include "hil/runtime/json.hpp"
 #include "hil/runtime/output.hpp"
 #include "hil/runtime/process.hpp"
+#include "hil/runtime/toml_reader.hpp"
 #include "hil/tools/metrics.hpp"
 #include "hil/tools/report.hpp"
 #include "hil/tools/run_recording.hpp"
@@ -26,6 +27,7 @@ namespace hil::cli {
 void add_report_command(CLI::App& app) {
   struct Options {
     std::string input, out;
+    std::size_t run = 0;
     bool json = false, plots = true;
   };
   auto o = std::make_shared<Options>();
@@ -33,6 +35,8 @@ void add_report_command(CLI::App& app) {
   cmd->add_option("input", o->input, "run folder (with telemetry.lcm) or LCM log file")->required();
   cmd->add_option("--out", o->out, "where to write the CSV and plots (default: <folder>/report or <log>.report)");
   cmd->add_flag("--json", o->json, "print the metrics as JSON");
+  cmd->add_option("--run", o->run, "the run to evaluate, 1, 2, ..., when the log holds more than one")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1000000}));
   cmd->add_flag("!--no-plots", o->plots, "skip the PNG plots");
   cmd->callback([o] {
     std::filesystem::path in = o->input, log_path = in, out = o->out;
@@ -42,7 +46,20 @@ void add_report_command(CLI::App& app) {
     } else if (out.empty()) {
       out = in.string() + ".report";
     }
-    const auto log = tools::read_telemetry_log(log_path.string());
+    const auto log = tools::read_telemetry_log(log_path.string(), o->run);
+    // Two runs in one log (a capture left running): one is evaluated, the user says which.
+    if (log.runs.size() > 1 && o->run == 0) {
+      std::string list;
+      for (std::size_t i = 0; i < log.runs.size(); ++i) {
+        list += "\n  --run " + std::to_string(i + 1) + ": " + log.runs[i];
+      }
+      throw runtime::ConfigError(log_path.string() + ": holds " + std::to_string(log.runs.size()) +
+                                 " runs; hil report evaluates one: choose it with --run" + list);
+    }
+    if (o->run > log.runs.size()) {
+      throw runtime::ConfigError(log_path.string() + ": --run " + std::to_string(o->run) + ": the log holds " +
+                                 std::to_string(log.runs.size()) + " run(s)");
+    }
     std::fprintf(stderr, "hil report: %s: %s\n", log_path.c_str(), log.describe().c_str());
     // A `hil run` folder: telemetry.lcm is assembled from the daemons' own records; the live
     // capture beside it is judged against it.

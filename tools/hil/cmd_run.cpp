@@ -244,7 +244,9 @@ hil_lcm::run_event_t fault_event(double t_s, double length_s, const std::string&
 void add_run_command(CLI::App& app) {
   struct Options {
     std::string can = "vcan0", ecu_can, scenario, controller = "smc", plant, ecu, out, overrun = "log";
-    std::string plantd = HIL_PLANTD_PATH, ecud = HIL_ECUD_PATH, gatewayd = HIL_GATEWAYD_PATH;
+    std::string plantd = bench_part(HIL_PLANTD_REL, "plantd").string();
+    std::string ecud = bench_part(HIL_ECUD_REL, "ecud").string();
+    std::string gatewayd = bench_part(HIL_GATEWAYD_REL, "hil-gatewayd").string();
     std::string lcm_url = bridge::kDefaultLcmUrl;
     bool lockstep = false, json = false, mlock = false, record = true;
     double duration_s = 0.0, lockstep_timeout_s = 2.0, memory_every_s = 0.0;
@@ -310,6 +312,17 @@ void add_run_command(CLI::App& app) {
     if (!o->ecu_can.empty() && o->ecu_can == o->can) {
       throw runtime::ConfigError("--ecu-can " + o->ecu_can + " is the plant's bus (--can): it must be another one");
     }
+    // The daemons: beside this hil (commands.hpp: bench_part) unless an option names others.
+    for (const auto& [option, path] : {std::pair<const char*, const std::string*>{"--plantd", &o->plantd},
+                                       {"--ecud", &o->ecud},
+                                       {"--gatewayd", o->ecu_can.empty() ? nullptr : &o->gatewayd}}) {
+      if (path != nullptr && access(path->c_str(), X_OK) != 0) {
+        throw runtime::ConfigError(std::string(option) + " " + *path +
+                                   ": no such program (the default is the one beside this hil, in its build tree)");
+      }
+    }
+    std::fprintf(stderr, "hil run: plantd %s, ecud %s%s%s\n", o->plantd.c_str(), o->ecud.c_str(),
+                 o->ecu_can.empty() ? "" : ", hil-gatewayd ", o->ecu_can.empty() ? "" : o->gatewayd.c_str());
     std::string reason;
     if (!o->ecu_can.empty() && !bridge::can_bus_available(o->ecu_can, &reason)) {
       std::fprintf(stderr, "hil run: CAN bus %s (--ecu-can) is not usable: %s\n%s", o->ecu_can.c_str(), reason.c_str(),
@@ -712,7 +725,9 @@ void add_run_command(CLI::App& app) {
     if (plant_killed) std::fprintf(stderr, "hil run: metrics up to the scheduled kill of plantd\n");
     const tools::Metrics m =
         tools::compute_metrics(log.plant, log.soil_edges, log.target_edges, tools::MetricsSettings{});
-    const auto json = tools::metrics_json(m, controller_name, scenario.name);
+    auto json = tools::metrics_json(m, controller_name, scenario.name);
+    json["profile"] = profile.name;  // as hil offline --json: what a re-run needs besides the scenario
+    json["seed"] = o->bench.seed;
     runtime::write_json_file(dir / "metrics.json", json);
     if (o->json) {
       std::printf("%s\n", json.dump().c_str());

@@ -38,6 +38,7 @@ struct Options {
   std::vector<std::string> cases;
   std::string mode, junit, out = "test-results", plant, ecu;
   std::string can = "vcan0", ecu_can;
+  std::string plantd, ecud, gatewayd;  // (empty: hil run's, beside this hil)
   bool quiet = false;
   std::string controller;  // --controller: every case's
 };
@@ -99,6 +100,9 @@ tools::CaseRecording record_hil(const tools::TestCase& c, tools::TestMode mode, 
                                    dir.string(),
                                    "--json"};
   if (!o.ecu_can.empty()) argv.insert(argv.end(), {"--ecu-can", o.ecu_can});
+  if (!o.plantd.empty()) argv.insert(argv.end(), {"--plantd", o.plantd});
+  if (!o.ecud.empty()) argv.insert(argv.end(), {"--ecud", o.ecud});
+  if (!o.gatewayd.empty()) argv.insert(argv.end(), {"--gatewayd", o.gatewayd});
   if (mode == tools::TestMode::kLockstep) {
     argv.insert(argv.end(), {"--lockstep", "--lockstep-timeout", std::to_string(c.lockstep_timeout_s)});
   }
@@ -154,6 +158,9 @@ void add_test_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--ecu-can", o->ecu_can,
                   "the ECU's bus for cases with bus faults: the fault gateway joins the two (e.g. vcan1)");
+  cmd->add_option("--plantd", o->plantd, "plantd binary for the HIL modes (default: the one beside this hil)");
+  cmd->add_option("--ecud", o->ecud, "ecud binary for the HIL modes (default: the one beside this hil)");
+  cmd->add_option("--gatewayd", o->gatewayd, "hil-gatewayd binary (default: the one beside this hil)");
   cmd->add_option("--config", o->plant, "plant parameter file")->capture_default_str();
   cmd->add_option("--ecu-config", o->ecu, "controller tuning file")->capture_default_str();
   cmd->add_option("--controller", o->controller,

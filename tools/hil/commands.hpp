@@ -17,9 +17,15 @@ struct CommandResult {
   int code;
 };
 
+// A part of the bench that ships with hil (a daemon, the console's page), found relative to this
+// hil executable: `build_relative` (its place in the build tree, from hil's folder), else `name`
+// beside hil (an install's bin/). Never a path fixed at build time: a copied or moved build tree
+// runs its own parts. A missing part: the first path tried (the error then names it).
+[[nodiscard]] std::filesystem::path bench_part(const char* build_relative, const char* name);
+
 // What --controller takes on every command (checked when the command runs: a bad plugin exits 2).
 inline constexpr const char* kControllerHelp =
-    "smc | fuzzy-pid | pid | plugin:PATH[#NAME] (a controller library, docs/controllers.md)";
+    "smc | fuzzy-pid (or fuzzy_pid) | pid | plugin:PATH[#NAME] (a controller library, docs/controllers.md)";
 
 // --profile and --seed, the same on every command that runs the plant.
 struct BenchOptions {

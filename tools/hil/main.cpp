@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "hil/runtime/cli.hpp"
+#include "hil/runtime/process.hpp"
 #include "hil/runtime/toml_reader.hpp"
 
 // Exit codes: 0 ok; 1 an error (the message names the file or the cause); 2 a configuration
@@ -27,6 +28,14 @@ void add_bench_options(CLI::App* cmd, BenchOptions& o, const char* default_profi
 }
 
 plant::Profile load_bench_profile(const BenchOptions& o) { return plant::load_profile(plant::profile_path(o.profile)); }
+
+std::filesystem::path bench_part(const char* build_relative, const char* name) {
+  const auto here = runtime::self_executable().parent_path();
+  auto in_build = (here / build_relative).lexically_normal();
+  if (std::filesystem::exists(in_build)) return in_build;
+  if (auto beside = here / name; std::filesystem::exists(beside)) return beside;
+  return in_build;
+}
 
 std::filesystem::path make_run_folder(const std::string& given, const std::string& stem) {
   std::filesystem::path dir = given;

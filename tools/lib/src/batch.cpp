@@ -287,6 +287,7 @@ BatchSpec load_batch(const fs::path& path) {
     auto t = root.section("grid");
     for (const auto& key : t.keys()) s.grid.push_back({key, t.numbers(key, "its unit", "values of " + key)});
     t.finish();
+    s.grid_origin = path.string() + ": [grid]";
   }
   if (root.has("metrics")) {
     auto t = root.section("metrics");
@@ -439,7 +440,7 @@ BatchContext::BatchContext(BatchSpec spec) : spec_(std::move(spec)) {
   for (const auto& row : spec_.rows) {
     const auto type = ecu::ControllerType::resolve(row.controller);
     for (std::size_t p = 0; p < points_; ++p) {
-      ecu_.push_back(ecu::load_ecu_config(row.ecu_config, nullptr, &point_overrides[p]));
+      ecu_.push_back(ecu::load_ecu_config(row.ecu_config, nullptr, &point_overrides[p], spec_.grid_origin));
       ecu::check_controllers(ecu_.back(), type.is_plugin() ? &type : nullptr);
     }
     // A rebuilt plugin is another controller: its bytes are in the run keys.

@@ -32,7 +32,7 @@ std::string TelemetryLog::describe() const {
   return o.str();
 }
 
-TelemetryLog read_telemetry_log(const std::string& path) {
+TelemetryLog read_telemetry_log(const std::string& path, std::size_t run) {
   if (!std::filesystem::is_regular_file(path)) throw runtime::ConfigError(path + ": no such file");
   TelemetryLog log;
   log.file_size = std::filesystem::file_size(path);
@@ -40,6 +40,18 @@ TelemetryLog read_telemetry_log(const std::string& path) {
   if (!f.good()) throw runtime::ConfigError(path + ": cannot open as an LCM log");
   std::int64_t last_num = -1;
   std::FILE* fp = f.getFilePtr();
+  bool run_has_records = false;  // plant records of the run counted last (log.runs.back())
+  double last_plant_t = -INFINITY;
+  const auto begin_run = [&](const std::string& label) {
+    if (log.runs.empty() || run_has_records) {
+      log.runs.push_back(label);
+    } else {
+      log.runs.back() = label;  // (its run-start event after nothing else of it)
+    }
+    run_has_records = false;
+    last_plant_t = -INFINITY;
+  };
+  const auto selected = [&] { return run == 0 || log.runs.size() == run; };
   while (const lcm::LogEvent* ev = f.readNextEvent()) {
     ++log.events_read;
     // Where the last complete event ends (a partial event at the end is consumed, not read).
@@ -68,6 +80,10 @@ TelemetryLog read_telemetry_log(const std::string& path) {
         ++log.undecodable;
         continue;
       }
+      if (log.runs.empty() || m.t_s < last_plant_t - 1e-9) begin_run("?");  // the time went back: another run
+      last_plant_t = m.t_s;
+      run_has_records = true;
+      if (!selected()) continue;
       log.plant.push_back(m);
       log.plant_received_us.push_back(ev->timestamp);
     } else if (ev->channel == bridge::kChannelEcu) {
@@ -76,6 +92,8 @@ TelemetryLog read_telemetry_log(const std::string& path) {
         ++log.undecodable;
         continue;
       }
+      if (log.runs.empty()) begin_run("?");  // (a run is told by its plant records and run-start events)
+      if (!selected()) continue;
       log.ecu.push_back(m);
       log.ecu_received_us.push_back(ev->timestamp);
     } else if (ev->channel == bridge::kChannelEvents) {
@@ -84,6 +102,12 @@ TelemetryLog read_telemetry_log(const std::string& path) {
         ++log.undecodable;
         continue;
       }
+      if (m.kind == hil_lcm::run_event_t::RUN_START) {
+        begin_run(m.text);
+      } else if (log.runs.empty()) {
+        begin_run("?");
+      }
+      if (!selected()) continue;
       if (m.kind == hil_lcm::run_event_t::SOIL_EDGE) log.soil_edges.push_back(m.t_s);
       if (m.kind == hil_lcm::run_event_t::TARGET_EDGE) log.target_edges.push_back(m.t_s);
       if (m.kind == hil_lcm::run_event_t::RUN_END) log.has_run_end = true;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "hil/bridge/can_db.hpp"
+#include "hil/runtime/names.hpp"
 
 namespace hil::bridge {
 
@@ -28,7 +29,7 @@ inline constexpr std::string_view kPluginSpecPrefix = "plugin:";
 
 [[nodiscard]] constexpr std::optional<db::ControllerId> find_controller(std::string_view name) noexcept {
   for (const auto& c : kControllerNames) {
-    if (name == c.name) return c.id;
+    if (runtime::same_name(name, c.name)) return c.id;  // (fuzzy_pid is fuzzy-pid)
   }
   return std::nullopt;
 }

@@ -40,12 +40,15 @@ struct EcuConfig {
   };
   std::vector<Section> controller_sections;
   std::vector<std::pair<std::string, double>> controller_overrides;
+  std::string overrides_from = "override";  // where the overrides were given, for errors ("--set", "FILE: [grid]")
 };
 
-// `overrides`: ("section.key", value) pairs applied over the file (for sweeps).
+// `overrides`: ("section.key", value) pairs applied over the file (for sweeps), given where
+// `overrides_from` says (an error about one names that, not the file).
 [[nodiscard]] EcuConfig load_ecu_config(const std::filesystem::path& path,
                                         std::vector<runtime::ParamDoc>* docs = nullptr,
-                                        const std::vector<std::pair<std::string, double>>* overrides = nullptr);
+                                        const std::vector<std::pair<std::string, double>>* overrides = nullptr,
+                                        const std::string& overrides_from = "override");
 
 // The values of `type`'s parameter table for this ECU (table order): the defaults, then its
 // section of ecu.toml, then the overrides, each checked against the table.

@@ -46,6 +46,10 @@ std::filesystem::path default_config_dir();
 // empty path: none. Configure time.
 void use_config_dir(const std::filesystem::path& dir);
 
+// What a file's `base = "..."` names: relative to the folder of `file`, else to the bench's config
+// folder (default_config_dir()); ConfigError naming the file, the key and both places if neither
+// has it.
+[[nodiscard]] std::filesystem::path resolve_base(const std::filesystem::path& file, const std::string& base);
 // The files open_layered reads for `path`: the file, its base, the base's base, ...
 [[nodiscard]] std::vector<std::filesystem::path> layered_files(const std::filesystem::path& path);
 

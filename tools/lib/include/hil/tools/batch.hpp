@@ -60,7 +60,8 @@ struct BatchSpec {
   };
   std::vector<Scenario> scenarios;
   std::vector<Row> rows;
-  std::vector<Axis> grid;  // the grid is the product of the axes; applied to every row
+  std::vector<Axis> grid;             // the grid is the product of the axes; applied to every row
+  std::string grid_origin = "--set";  // where the grid was given, for errors ("FILE: [grid]")
 };
 
 // A batch file (docs/scale.md); relative paths are relative to its folder. Throws ConfigError

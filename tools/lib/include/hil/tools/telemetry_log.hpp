@@ -20,6 +20,10 @@ struct TelemetryLog {
   std::vector<std::int64_t> plant_received_us, ecu_received_us;
   std::vector<double> soil_edges, target_edges;
   std::string scenario, controller;  // from the run-start event
+  // The runs the file holds (a run-start event, or the plant's time going back, begins one), each
+  // "scenario/controller" as its run-start event says ("?" without one); the records above are the
+  // selected run's (all of them when none was selected).
+  std::vector<std::string> runs;
   std::map<std::string, std::uint64_t> events_per_channel;
   std::uint64_t events_read = 0;
   std::uint64_t undecodable = 0;            // events whose payload did not decode as their channel's type
@@ -35,8 +39,9 @@ struct TelemetryLog {
   [[nodiscard]] std::string describe() const;  // one line: what was readable
 };
 
-// Throws runtime::ConfigError if the file does not exist or is not an LCM log at all.
-[[nodiscard]] TelemetryLog read_telemetry_log(const std::string& path);
+// Throws runtime::ConfigError if the file does not exist or is not an LCM log at all. `run`: the
+// run to read (1-based; 0: every record, whatever run it belongs to).
+[[nodiscard]] TelemetryLog read_telemetry_log(const std::string& path, std::size_t run = 0);
 
 // Real time: plantd and ecud each stamp their records with their own clock (time since each one
 // started), so the ECU's times are off the plant's by the gap between the starts. One recorder
