@@ -18,10 +18,6 @@ float f(double v) { return static_cast<float>(v); }
 // The ECU's own sections (not a controller's).
 constexpr std::array<std::string_view, 4> kEcuSections = {"control", "calibration", "inputs", "output_stage"};
 
-bool is_ecu_section(std::string_view s) {
-  return std::find(kEcuSections.begin(), kEcuSections.end(), s) != kEcuSections.end();
-}
-
 std::string number(double v) {
   std::array<char, 32> b{};
   std::snprintf(b.data(), b.size(), "%.9g", v);
@@ -62,6 +58,10 @@ EcuConfig::Section read_controller_section(TomlReader& root, const std::string& 
 }
 
 }  // namespace
+
+bool is_ecu_section(std::string_view s) {
+  return std::find(kEcuSections.begin(), kEcuSections.end(), s) != kEcuSections.end();
+}
 
 EcuConfig load_ecu_config(const std::filesystem::path& path, std::vector<runtime::ParamDoc>* docs,
                           const std::vector<std::pair<std::string, double>>* overrides,

@@ -146,7 +146,16 @@ Scenario load_scenario_at_depth(const std::filesystem::path& path, int depth) {
 
 }  // namespace
 
-Scenario load_scenario(const std::filesystem::path& path) { return load_scenario_at_depth(path, 0); }
+std::filesystem::path scenario_path(const std::filesystem::path& name_or_path) {
+  // A bare name (no folder, no .toml) is a scenario of the config folder, as a profile's is.
+  if (!name_or_path.has_parent_path() && name_or_path.extension() != ".toml" &&
+      !std::filesystem::exists(name_or_path)) {
+    return runtime::default_config_dir() / "scenarios" / (name_or_path.string() + ".toml");
+  }
+  return name_or_path;
+}
+
+Scenario load_scenario(const std::filesystem::path& path) { return load_scenario_at_depth(scenario_path(path), 0); }
 
 std::vector<std::filesystem::path> scenario_data_files(const Scenario& s) {
   std::vector<std::filesystem::path> files;

@@ -113,6 +113,14 @@ add_test(NAME newcomer_first_hour
           ${CMAKE_BINARY_DIR} ${HIL_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/newcomer)
 set_tests_properties(newcomer_first_hour PROPERTIES LABELS hil-udp SKIP_RETURN_CODE 77 TIMEOUT 300)
 
+# The docs test: every command block of README.md and docs/*.md marked to run, as written, from an
+# empty folder; every hil option they name checked against --help; quoted numbers against the
+# command that prints them (netns: some blocks use the UDP bus; about 60 s).
+add_test(NAME docs_commands
+  COMMAND ${HIL_SOURCE_DIR}/test/netns_run.sh ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/test_docs_commands.py
+          ${HIL_SOURCE_DIR} ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/docs_commands)
+set_tests_properties(docs_commands PROPERTIES LABELS hil-udp SKIP_RETURN_CODE 77 TIMEOUT 900)
+
 add_executable(test_console_lib test_console_lib.cpp)
 target_compile_definitions(test_console_lib PRIVATE HIL_SOURCE_DIR="${HIL_SOURCE_DIR}")
 target_link_libraries(test_console_lib PRIVATE hil_console GTest::gtest_main hil_warnings)

@@ -40,8 +40,10 @@ BatchSpec small_sweep(std::uint64_t seeds = 2) {
 
 TEST(Batch, ExpandsToTheProductWithStableIdsInOrder) {
   const BatchContext ctx(small_sweep(2));
-  ASSERT_EQ(ctx.runs().size(), 2u * 2u * 3u * 2u);
-  EXPECT_EQ(ctx.points(), 3u);
+  // The smc.* axis is the SMC row's alone: the PID row runs once per scenario and seed.
+  ASSERT_EQ(ctx.runs().size(), 2u * (3u + 1u) * 2u);
+  EXPECT_EQ(ctx.points(0), 3u);
+  EXPECT_EQ(ctx.points(1), 1u);
   std::set<std::string> ids;
   for (std::size_t i = 0; i < ctx.runs().size(); ++i) {
     EXPECT_EQ(ctx.runs()[i].index, i);
@@ -52,7 +54,21 @@ TEST(Batch, ExpandsToTheProductWithStableIdsInOrder) {
   EXPECT_EQ(ctx.runs()[1].id, "steady.smc.g000.s2");
   EXPECT_EQ(ctx.runs()[2].id, "steady.smc.g001.s1");
   EXPECT_DOUBLE_EQ(ctx.runs()[2].overrides.at(0).second, 0.25);
-  EXPECT_EQ(ctx.runs().back().id, "step.pid.g002.s2");
+  EXPECT_EQ(ctx.runs().back().id, "step.pid.s2");  // (no grid point: no axis applies to it)
+  EXPECT_TRUE(ctx.runs().back().overrides.empty());
+  for (std::size_t s = 0; s < 2; ++s) {
+    for (std::size_t r = 0; r < 2; ++r) {
+      for (std::size_t p = 0; p < ctx.points(r); ++p) {
+        for (std::size_t k = 0; k < 2; ++k) {
+          const auto& run = ctx.runs().at(ctx.run_index(s, r, p, k));
+          EXPECT_EQ(run.scenario, s);
+          EXPECT_EQ(run.row, r);
+          EXPECT_EQ(run.point, p);
+          EXPECT_EQ(run.seed, 1 + k);
+        }
+      }
+    }
+  }
   // More seeds: the runs that were there keep their ids and keys.
   const BatchContext more(small_sweep(3));
   for (const auto& r : ctx.runs()) {
@@ -64,6 +80,24 @@ TEST(Batch, ExpandsToTheProductWithStableIdsInOrder) {
       }
     }
     EXPECT_TRUE(found) << r.id;
+  }
+}
+
+TEST(Batch, AnAxisOfTheEcusOwnSectionsAppliesToEveryRowOneNoRowHasIsAnError) {
+  auto spec = small_sweep(1);
+  spec.grid.push_back({"inputs.slip_filter_time_constant_s", {0.05, 0.1}});
+  const BatchContext ctx(spec);
+  EXPECT_EQ(ctx.points(0), 6u);  // smc: 3 x 2
+  EXPECT_EQ(ctx.points(1), 2u);  // pid: the inputs axis only
+  EXPECT_EQ(ctx.runs().size(), 2u * (6u + 2u));
+  spec.grid.push_back({"fuzzy-pid.kp0", {16, 24}});
+  spec.grid_origin = "study.toml: [grid]";
+  try {
+    const BatchContext bad(spec);
+    FAIL() << "an axis no row's controller has";
+  } catch (const hil::runtime::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("study.toml: [grid] fuzzy-pid.kp0: no row's controller"), std::string::npos)
+        << e.what();
   }
 }
 

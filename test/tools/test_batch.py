@@ -51,13 +51,15 @@ def main():
                for f in ("sweep.txt", "sweep.json")) if p1.returncode == 0 and p2.returncode == 0 else False
     check("the sweep's merged table and JSON are the same bytes with -j 1 and -j 2", same)
     runs = len(os.listdir(os.path.join(work, "j1", "runs"))) if p1.returncode == 0 else 0
-    check("the batch expands to scenarios x rows x grid x seeds = 24 runs, one folder each", runs == 24, f"{runs}")
-    check("the table names every row and the best point of each",
-          "# best for smc by the criterion" in p1.stdout and "# best for fuzzy-pid" in p1.stdout, p1.stdout[-400:])
+    check("the batch expands to scenarios x (smc: 2 grid points, fuzzy-pid: 1) x seeds = 18 runs, one folder each",
+          runs == 18, f"{runs}")
+    check("the table names every row and the best point of the row the grid tunes (only)",
+          "# best for smc by the criterion" in p1.stdout and "fuzzy-pid" in p1.stdout
+          and "# best for fuzzy-pid" not in p1.stdout, p1.stdout[-400:])
     check("the progress is reported", "runs done" in p2.stderr, p2.stderr[-200:])
     ids = sorted(os.listdir(os.path.join(work, "j1", "runs"))) if runs else []
-    check("run ids are stable names: scenario.row.gNNN.sSEED",
-          "paper_a_soil_pulse_30s.smc.g001.s3" in ids and "paper_b_target_pulse_30s.fuzzy-pid.g000.s1" in ids,
+    check("run ids are stable names: scenario.row[.gNNN].sSEED (no grid point for a row the grid does not tune)",
+          "paper_a_soil_pulse_30s.smc.g001.s3" in ids and "paper_b_target_pulse_30s.fuzzy-pid.s1" in ids,
           f"{ids[:3]}")
 
     # The paper's experiments (series, bands, first-seed files) with -j 1 and -j 2.
@@ -98,7 +100,7 @@ def main():
     st = run([hil, "batch", "status", out])
     done = int(st.stdout.split(" done")[0].split()[-1]) if " done" in st.stdout else -1
     check("hil batch status: some runs done, the others to do (exit 1)",
-          st.returncode == 1 and 4 <= done < 24, st.stdout.strip())
+          st.returncode == 1 and 4 <= done < 18, st.stdout.strip())
     again = run(longer + ["--out", out, "-j", "2"])
     check("the same command resumes: the runs done are reused",
           again.returncode == 0 and f"{done} reused" in again.stdout, again.stdout[-300:] + again.stderr[-300:])
@@ -181,7 +183,7 @@ def main():
           f"{rcs} {mg.stderr[-300:]}")
     js = run([hil, "merge", shard_dir, "--json"])
     doc = json.loads(js.stdout) if js.returncode == 0 else {}
-    check("hil merge --json: every row, grid point and scenario", len(doc.get("rows", [])) == 2 * 2 * 2,
+    check("hil merge --json: every row, grid point and scenario", len(doc.get("rows", [])) == (2 + 1) * 2,
           js.stderr[-200:])
     nb = run([hil, "merge", work])
     check("hil merge on a folder that is no batch: exit 2 saying so",

@@ -88,6 +88,42 @@ TEST(TelemetryLog, TwoRunsInOneLogAreToldApartAndReadOneByOne) {
   std::filesystem::remove(path);
 }
 
+// On one clock a run's first plant record may sort before its run-start event: one run still.
+TEST(TelemetryLog, RecordsBeforeTheirRunStartEventAreThatRunsOne) {
+  const auto path = tmp("hil_test_start_after_record.lcm");
+  {
+    lcm::LogFile f(path.string(), "w");
+    std::int64_t n = 0;
+    const auto write = [&](const char* channel, auto& msg) {
+      std::vector<std::uint8_t> buf(static_cast<std::size_t>(msg.getEncodedSize()));
+      ASSERT_EQ(msg.encode(buf.data(), 0, static_cast<int>(buf.size())), static_cast<int>(buf.size()));
+      lcm::LogEvent e{};
+      e.eventnum = n++;
+      e.timestamp = n;
+      e.channel = channel;
+      e.datalen = static_cast<std::int32_t>(buf.size());
+      e.data = buf.data();
+      ASSERT_EQ(f.writeEvent(&e), 0);
+    };
+    hil_lcm::plant_state_t p{};
+    write(bridge::kChannelPlant, p);  // t = 0, before the start event
+    hil_lcm::run_event_t start{};
+    start.kind = hil_lcm::run_event_t::RUN_START;
+    start.text = "steady/smc";
+    write(bridge::kChannelEvents, start);
+    for (int k = 1; k < 5; ++k) {
+      p.t_s = 0.01 * k;
+      p.tick = std::int64_t{10} * k;
+      write(bridge::kChannelPlant, p);
+    }
+  }
+  const auto log = tools::read_telemetry_log(path.string());
+  ASSERT_EQ(log.runs.size(), 1U);
+  EXPECT_EQ(log.runs[0], "steady/smc");
+  EXPECT_EQ(log.plant.size(), 5U);
+  std::filesystem::remove(path);
+}
+
 TEST(TelemetryLog, TruncatedLogIsReportedWithWhatWasReadable) {
   const auto& r = recorded();
   std::ifstream in(r.log, std::ios::binary);

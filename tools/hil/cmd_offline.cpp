@@ -26,7 +26,8 @@ void add_offline_command(CLI::App& app) {
       app.add_subcommand("offline", "Closed loop, plant and ECU in one process (lockstep, faster than real time)");
   cmd->add_option("--config", o->plant, "plant parameter file")->capture_default_str();
   cmd->add_option("--ecu-config", o->ecu, "controller tuning file")->capture_default_str();
-  cmd->add_option("--scenario", o->scenario, "scenario file")->required();
+  cmd->add_option("--scenario", o->scenario, "scenario file, or the name of one in config/scenarios (steady)")
+      ->required();
   cmd->add_option("--controller", o->controller, kControllerHelp)->capture_default_str();
   cmd->add_option("--duration", o->duration_s, "override the scenario's duration [s] (0: the scenario's)")
       ->check(runtime::float_range_or(1e-3, 1e6, 0.0));  // as hil run's

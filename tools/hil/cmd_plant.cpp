@@ -83,7 +83,8 @@ void add_plant_command(CLI::App& app) {
   o->config = (runtime::default_config_dir() / "plant.toml").string();
   auto* cmd = app.add_subcommand("plant", "Run the plant alone (open loop) and write a CSV time series");
   cmd->add_option("--config", o->config, "plant parameter file")->capture_default_str();
-  cmd->add_option("--scenario", o->scenario, "scenario file (config/scenarios/*.toml)")->required();
+  cmd->add_option("--scenario", o->scenario, "scenario file, or the name of one in config/scenarios (steady)")
+      ->required();
   auto* v = cmd->add_option("--valve-voltage", o->valve_V, "constant valve drive voltage [V] (default: neutral)");
   cmd->add_option("--valve-profile", o->valve_profile, "CSV with columns t_s,valve_V (held between rows)")->excludes(v);
   cmd->add_option("--duration", o->duration_s, "simulated time [s] (default: the scenario's)")

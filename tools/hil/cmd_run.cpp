@@ -258,7 +258,8 @@ void add_run_command(CLI::App& app) {
   o->ecu = (runtime::default_config_dir() / "ecu.toml").string();
   auto* cmd = app.add_subcommand("run", "HIL run: plantd and ecud as separate processes on a CAN bus");
   cmd->add_option("--can", o->can, std::string(bridge::kBusSpecHelp) + "; can0 with a real ECU")->capture_default_str();
-  cmd->add_option("--scenario", o->scenario, "scenario file")->required();
+  cmd->add_option("--scenario", o->scenario, "scenario file, or the name of one in config/scenarios (steady)")
+      ->required();
   cmd->add_option("--controller", o->controller, kControllerHelp)->capture_default_str();
   cmd->add_option("--ecu-can", o->ecu_can,
                   "run ecud on this bus and join it to --can through the fault gateway (hil-gatewayd), which applies "

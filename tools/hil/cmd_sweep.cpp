@@ -12,6 +12,7 @@
 
 #include "commands.hpp"
 #include "hil/ecu/controller_abi.hpp"
+#include "hil/plant/scenario.hpp"
 #include "hil/runtime/cli.hpp"
 #include "hil/runtime/toml_reader.hpp"
 #include "hil/tools/batch.hpp"
@@ -74,7 +75,7 @@ void add_sweep_command(CLI::App& app) {
   cmd->add_option("--batch", o->batch, "a batch file (docs/scale.md) instead of the options below");
   cmd->add_option("--config", o->plant, "plant parameter file")->capture_default_str();
   cmd->add_option("--ecu-config", o->ecu, "controller tuning file")->capture_default_str();
-  cmd->add_option("--scenario", o->scenarios, "scenario file(s)");
+  cmd->add_option("--scenario", o->scenarios, "scenario file(s), or names of config/scenarios (steady)");
   cmd->add_option("--controller", o->controllers, std::string(kControllerHelp) + " (repeatable: one row each)")
       ->capture_default_str();
   cmd->add_option("--set", o->sets, "section.key=v1,v2,... (repeatable: the grid is their product)");
@@ -103,7 +104,7 @@ void add_sweep_command(CLI::App& app) {
       spec.duration_s = o->duration_s;
       std::set<std::string> taken;
       for (const auto& s : o->scenarios) {
-        spec.scenarios.push_back({scenario_key(s, taken), std::filesystem::absolute(s)});
+        spec.scenarios.push_back({scenario_key(s, taken), std::filesystem::absolute(plant::scenario_path(s))});
       }
       std::set<std::string> rows;
       for (const auto& c : o->controllers) {

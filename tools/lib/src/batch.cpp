@@ -403,8 +403,7 @@ std::string batch_text(const BatchSpec& s) {
 BatchContext::BatchContext(BatchSpec spec) : spec_(std::move(spec)) {
   if (spec_.scenarios.empty() || spec_.rows.empty()) throw ConfigError("a batch needs a scenario and a controller");
   for (const auto& a : spec_.grid) {
-    if (a.values.empty()) throw ConfigError("grid axis " + a.key + ": no values");
-    points_ *= a.values.size();
+    if (a.values.empty()) throw ConfigError(spec_.grid_origin + " " + a.key + ": no values");
   }
   plant_ = plant::load_plant_config(spec_.plant_config);
   const auto profile_file = plant::profile_path(spec_.profile);
@@ -425,26 +424,52 @@ BatchContext::BatchContext(BatchSpec spec) : spec_(std::move(spec)) {
       scenario_profile_bytes.push_back(std::move(b));
     }
   }
-  // Every grid point of every row, loaded (a grid key that ecu.toml does not have is an error here).
-  std::vector<std::vector<std::pair<std::string, double>>> point_overrides(points_);
-  for (std::size_t p = 0; p < points_; ++p) {
-    std::size_t rest = p;
-    for (const auto& a : spec_.grid) {
-      point_overrides[p].emplace_back(a.key, a.values[rest % a.values.size()]);
-      rest /= a.values.size();
-    }
-  }
-  // Every row's controller resolved (a plugin's library loaded and checked) and its parameters at
-  // every point checked, before a run starts.
+  // Every row's controller resolved (a plugin's library loaded and checked), the grid axes that
+  // apply to it (the ECU's own sections, its controller's section), and its parameters at every
+  // one of its grid points loaded and checked (a grid key that ecu.toml does not have is an error
+  // here), before a run starts.
   std::vector<std::string> controller_bytes;
+  std::vector<std::vector<std::vector<std::pair<std::string, double>>>> point_overrides;  // [row][point]
+  std::vector<bool> axis_used(spec_.grid.size(), false);
   for (const auto& row : spec_.rows) {
     const auto type = ecu::ControllerType::resolve(row.controller);
-    for (std::size_t p = 0; p < points_; ++p) {
-      ecu_.push_back(ecu::load_ecu_config(row.ecu_config, nullptr, &point_overrides[p], spec_.grid_origin));
+    std::vector<std::size_t> axes;
+    for (std::size_t i = 0; i < spec_.grid.size(); ++i) {
+      const auto& key = spec_.grid[i].key;
+      const auto section = key.substr(0, key.find('.'));
+      if (key.find('.') == std::string::npos || ecu::is_ecu_section(section) || section == type.section()) {
+        axes.push_back(i);
+        axis_used[i] = true;
+      }
+    }
+    std::size_t points = 1;
+    for (const auto i : axes) points *= spec_.grid[i].values.size();
+    row_first_.push_back(ecu_.size());
+    row_points_.push_back(points);
+    auto& mine = point_overrides.emplace_back(points);
+    for (std::size_t p = 0; p < points; ++p) {
+      std::size_t rest = p;
+      for (const auto i : axes) {
+        const auto& a = spec_.grid[i];
+        mine[p].emplace_back(a.key, a.values[rest % a.values.size()]);
+        rest /= a.values.size();
+      }
+      ecu_.push_back(ecu::load_ecu_config(row.ecu_config, nullptr, &mine[p], spec_.grid_origin));
       ecu::check_controllers(ecu_.back(), type.is_plugin() ? &type : nullptr);
     }
     // A rebuilt plugin is another controller: its bytes are in the run keys.
     controller_bytes.push_back(type.code_identity());
+  }
+  for (std::size_t i = 0; i < spec_.grid.size(); ++i) {
+    if (!axis_used[i]) {
+      std::string sections;
+      for (const auto& row : spec_.rows) {
+        sections += (sections.empty() ? "" : ", ") + ecu::ControllerType::resolve(row.controller).section();
+      }
+      throw ConfigError(spec_.grid_origin + " " + spec_.grid[i].key +
+                        ": no row's controller has this section (the rows: " + sections +
+                        "; the ECU's own: control, calibration, inputs, output_stage)");
+    }
   }
   // What every run depends on besides its own settings.
   Hash common;
@@ -465,12 +490,13 @@ BatchContext::BatchContext(BatchSpec spec) : spec_(std::move(spec)) {
   }
   std::vector<std::string> ecu_bytes;
   for (std::size_t r = 0; r < spec_.rows.size(); ++r) {
-    ecu_bytes.push_back(file_bytes(spec_.rows[r].ecu_config) + file_bytes(ecu_[r * points_].tractor_file));
+    ecu_bytes.push_back(file_bytes(spec_.rows[r].ecu_config) + file_bytes(ecu_[row_first_[r]].tractor_file));
   }
-  const bool grid = !spec_.grid.empty();
+  for (const auto n : row_points_) runs_per_scenario_ += n * spec_.seeds;
   for (std::size_t s = 0; s < spec_.scenarios.size(); ++s) {
     for (std::size_t r = 0; r < spec_.rows.size(); ++r) {
-      for (std::size_t p = 0; p < points_; ++p) {
+      const bool grid = !point_overrides[r][0].empty();  // (a row no axis applies to has no .gNNN)
+      for (std::size_t p = 0; p < row_points_[r]; ++p) {
         for (std::uint64_t k = 0; k < spec_.seeds; ++k) {
           BatchRun run;
           run.index = runs_.size();
@@ -478,7 +504,7 @@ BatchContext::BatchContext(BatchSpec spec) : spec_(std::move(spec)) {
           run.row = r;
           run.point = p;
           run.seed = spec_.seed_first + k;
-          run.overrides = point_overrides[p];
+          run.overrides = point_overrides[r][p];
           run.keep_telemetry = spec_.report == BatchReport::Paper && k == 0;
           char gp[24] = "";
           if (grid) std::snprintf(gp, sizeof gp, ".g%03zu", p);
@@ -504,7 +530,14 @@ BatchContext::BatchContext(BatchSpec spec) : spec_(std::move(spec)) {
 }
 
 const ecu::EcuConfig& BatchContext::ecu_config(const BatchRun& run) const {
-  return ecu_.at(run.row * points_ + run.point);
+  return ecu_.at(row_first_.at(run.row) + run.point);
+}
+
+std::size_t BatchContext::run_index(std::size_t scenario, std::size_t row, std::size_t point,
+                                    std::size_t seed_index) const {
+  std::size_t i = scenario * runs_per_scenario_;
+  for (std::size_t r = 0; r < row; ++r) i += row_points_[r] * spec_.seeds;
+  return i + point * spec_.seeds + seed_index;
 }
 
 void use_build_identity(const fs::path& binary) { build_binary() = binary; }

@@ -180,8 +180,7 @@ void link_or_copy(const fs::path& from, const fs::path& to) {
 // The index of a run in the expansion (scenario, row, grid point, seed: batch.cpp's order).
 std::size_t run_index(const BatchContext& ctx, std::size_t scenario, std::size_t row, std::size_t seed_index,
                       std::size_t point = 0) {
-  const auto& s = ctx.spec();
-  return ((scenario * s.rows.size() + row) * ctx.points() + point) * s.seeds + seed_index;
+  return ctx.run_index(scenario, row, point, seed_index);
 }
 
 void merge_paper(const BatchContext& ctx, const fs::path& dir, MergedBatch& out) {
@@ -390,7 +389,7 @@ void merge_sweep(const BatchContext& ctx, const fs::path& dir, MergedBatch& out)
   for (std::size_t r = 0; r < spec.rows.size(); ++r) {
     double best = std::numeric_limits<double>::infinity();
     std::size_t best_point = 0;
-    for (std::size_t p = 0; p < ctx.points(); ++p) {
+    for (std::size_t p = 0; p < ctx.points(r); ++p) {
       double criterion = 0.0;
       for (std::size_t s = 0; s < spec.scenarios.size(); ++s) {
         std::vector<Metrics> per_seed;
@@ -417,10 +416,16 @@ void merge_sweep(const BatchContext& ctx, const fs::path& dir, MergedBatch& out)
         std::snprintf(line, sizeof line, "%-22s ", spec.rows[r].label.c_str());
         out.table += line;
         auto point = runtime::Json::object();
-        for (const auto& [key, value] : run.overrides) {
-          std::snprintf(line, sizeof line, "%-28.6g ", value);
+        for (const auto& a : spec.grid) {  // an axis that does not apply to this row: "-"
+          const auto it = std::find_if(run.overrides.begin(), run.overrides.end(),
+                                       [&](const auto& kv) { return kv.first == a.key; });
+          if (it == run.overrides.end()) {
+            std::snprintf(line, sizeof line, "%-28s ", "-");
+          } else {
+            std::snprintf(line, sizeof line, "%-28.6g ", it->second);
+            point[a.key] = it->second;
+          }
           out.table += line;
-          point[key] = value;
         }
         const auto& sc = ctx.scenario(s);
         std::snprintf(line, sizeof line, "%-26s %8.4f %8.4f %9.6f %8.4f %8.2f %9.4f %7.2f %7.2f\n", sc.name.c_str(),
@@ -449,6 +454,7 @@ void merge_sweep(const BatchContext& ctx, const fs::path& dir, MergedBatch& out)
       }
     }
     const auto& run = ctx.runs()[run_index(ctx, 0, r, 0, best_point)];
+    if (run.overrides.empty()) continue;  // no axis applies to this row: no best point to name
     auto point = runtime::Json::object();
     std::snprintf(line, sizeof line, "# best for %s by the criterion (%.5f):", spec.rows[r].label.c_str(), best);
     best_lines += line;

@@ -40,15 +40,11 @@ TelemetryLog read_telemetry_log(const std::string& path, std::size_t run) {
   if (!f.good()) throw runtime::ConfigError(path + ": cannot open as an LCM log");
   std::int64_t last_num = -1;
   std::FILE* fp = f.getFilePtr();
-  bool run_has_records = false;  // plant records of the run counted last (log.runs.back())
+  bool run_has_start = false;  // the run counted last (log.runs.back()) had its run-start event
   double last_plant_t = -INFINITY;
-  const auto begin_run = [&](const std::string& label) {
-    if (log.runs.empty() || run_has_records) {
-      log.runs.push_back(label);
-    } else {
-      log.runs.back() = label;  // (its run-start event after nothing else of it)
-    }
-    run_has_records = false;
+  const auto new_run = [&](const std::string& label) {
+    log.runs.push_back(label);
+    run_has_start = false;
     last_plant_t = -INFINITY;
   };
   const auto selected = [&] { return run == 0 || log.runs.size() == run; };
@@ -80,9 +76,8 @@ TelemetryLog read_telemetry_log(const std::string& path, std::size_t run) {
         ++log.undecodable;
         continue;
       }
-      if (log.runs.empty() || m.t_s < last_plant_t - 1e-9) begin_run("?");  // the time went back: another run
+      if (log.runs.empty() || m.t_s < last_plant_t - 1e-9) new_run("?");  // the time went back: another run
       last_plant_t = m.t_s;
-      run_has_records = true;
       if (!selected()) continue;
       log.plant.push_back(m);
       log.plant_received_us.push_back(ev->timestamp);
@@ -92,7 +87,7 @@ TelemetryLog read_telemetry_log(const std::string& path, std::size_t run) {
         ++log.undecodable;
         continue;
       }
-      if (log.runs.empty()) begin_run("?");  // (a run is told by its plant records and run-start events)
+      if (log.runs.empty()) new_run("?");  // (a run is told by its plant records and run-start events)
       if (!selected()) continue;
       log.ecu.push_back(m);
       log.ecu_received_us.push_back(ev->timestamp);
@@ -103,9 +98,16 @@ TelemetryLog read_telemetry_log(const std::string& path, std::size_t run) {
         continue;
       }
       if (m.kind == hil_lcm::run_event_t::RUN_START) {
-        begin_run(m.text);
+        // A second start event begins another run; records that came before a run's own start
+        // event (one clock, equal times) are that run's.
+        if (log.runs.empty() || run_has_start) {
+          new_run(m.text);
+        } else {
+          log.runs.back() = m.text;
+        }
+        run_has_start = true;
       } else if (log.runs.empty()) {
-        begin_run("?");
+        new_run("?");
       }
       if (!selected()) continue;
       if (m.kind == hil_lcm::run_event_t::SOIL_EDGE) log.soil_edges.push_back(m.t_s);

@@ -43,6 +43,10 @@ struct EcuConfig {
   std::string overrides_from = "override";  // where the overrides were given, for errors ("--set", "FILE: [grid]")
 };
 
+// Whether `section` is one of the ECU's own (control, calibration, inputs, output_stage), not a
+// controller's.
+[[nodiscard]] bool is_ecu_section(std::string_view section);
+
 // `overrides`: ("section.key", value) pairs applied over the file (for sweeps), given where
 // `overrides_from` says (an error about one names that, not the file).
 [[nodiscard]] EcuConfig load_ecu_config(const std::filesystem::path& path,

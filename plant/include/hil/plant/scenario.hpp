@@ -34,6 +34,10 @@ inline constexpr const char* kScenarioKeys[] = {"description", "base",       "du
                                                 "target_slip", "cone_index", "faults"};
 inline constexpr const char* kTestCaseTables[] = {"test", "expect"};
 
+// A scenario file as given, or for a bare name (no folder, no .toml: `steady`) the config folder's
+// scenarios/steady.toml.
+[[nodiscard]] std::filesystem::path scenario_path(const std::filesystem::path& name_or_path);
+// `path`: a scenario file or a bare name (scenario_path).
 [[nodiscard]] Scenario load_scenario(const std::filesystem::path& path);
 
 // The files a scenario reads besides itself (CSV tables), for copying a run's inputs.

@@ -60,7 +60,10 @@ struct BatchSpec {
   };
   std::vector<Scenario> scenarios;
   std::vector<Row> rows;
-  std::vector<Axis> grid;             // the grid is the product of the axes; applied to every row
+  // The grid: the product of the axes. An axis of the ECU's own sections (inputs.*, ...) applies
+  // to every row, one of a controller's section (smc.*) to the rows of that controller only; a
+  // row that no axis applies to runs once.
+  std::vector<Axis> grid;
   std::string grid_origin = "--set";  // where the grid was given, for errors ("FILE: [grid]")
 };
 
@@ -111,7 +114,11 @@ class BatchContext {
 
   [[nodiscard]] const BatchSpec& spec() const noexcept { return spec_; }
   [[nodiscard]] const std::vector<BatchRun>& runs() const noexcept { return runs_; }
-  [[nodiscard]] std::size_t points() const noexcept { return points_; }
+  // The grid points of row `row` (1: no axis applies to it).
+  [[nodiscard]] std::size_t points(std::size_t row) const { return row_points_.at(row); }
+  // The index in runs() of (scenario, row, grid point, seed index).
+  [[nodiscard]] std::size_t run_index(std::size_t scenario, std::size_t row, std::size_t point,
+                                      std::size_t seed_index) const;
   [[nodiscard]] const plant::Scenario& scenario(std::size_t i) const { return scenarios_.at(i); }
   [[nodiscard]] const plant::Profile& profile() const noexcept { return profile_; }
   // The profile scenario `i` runs on (Score: its own; else the batch's).
@@ -135,7 +142,8 @@ class BatchContext {
   [[nodiscard]] const ecu::EcuConfig& ecu_config(const BatchRun& run) const;
   BatchSpec spec_;
   std::vector<BatchRun> runs_;
-  std::size_t points_ = 1;
+  std::vector<std::size_t> row_points_, row_first_;  // per row: its grid points, its first point in ecu_
+  std::size_t runs_per_scenario_ = 0;
   plant::PlantConfig plant_;
   plant::Profile profile_;
   std::vector<plant::Profile> profiles_;  // per scenario
