@@ -48,6 +48,20 @@ def rss_kib(pid):
     return 0
 
 
+def recv_until(s, enough):
+    """What the socket gives until `enough(data)`, the end of the stream, a reset or the timeout."""
+    data = b""
+    try:
+        while not enough(data):
+            chunk = s.recv(65536)
+            if not chunk:
+                break
+            data += chunk
+    except (ConnectionResetError, socket.timeout):
+        pass
+    return data
+
+
 def upgrade(port, origin=None, host=None, path="/ws", rcvbuf=None, extra="", timeout=5):
     """A raw WebSocket handshake; returns (socket, status line, rest of the bytes read)."""
     s = socket.socket()
@@ -60,15 +74,7 @@ def upgrade(port, origin=None, host=None, path="/ws", rcvbuf=None, extra="", tim
     s.sendall((f"GET {path} HTTP/1.1\r\nHost: {host}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
                f"Sec-WebSocket-Key: {base64.b64encode(os.urandom(16)).decode()}\r\nSec-WebSocket-Version: 13\r\n"
                f"{origin_line}{extra}\r\n").encode())
-    data = b""
-    try:
-        while b"\r\n\r\n" not in data:
-            chunk = s.recv(4096)
-            if not chunk:
-                break
-            data += chunk
-    except (ConnectionResetError, socket.timeout):
-        pass
+    data = recv_until(s, lambda d: b"\r\n\r\n" in d)
     head, _, rest = data.partition(b"\r\n\r\n")
     return s, head.split(b"\r\n", 1)[0].decode(errors="replace"), rest
 
@@ -203,15 +209,7 @@ def set_ok(name, page, value):
 def http_get(port, path="/", host=None, timeout=5):
     with socket.create_connection(("127.0.0.1", port), timeout=timeout) as s:
         s.sendall(f"GET {path} HTTP/1.1\r\nHost: {host or f'127.0.0.1:{port}'}\r\nConnection: close\r\n\r\n".encode())
-        data = b""
-        try:
-            while True:
-                chunk = s.recv(65536)
-                if not chunk:
-                    break
-                data += chunk
-        except (ConnectionResetError, socket.timeout):
-            pass
+        data = recv_until(s, lambda d: False)  # to the end of the stream
     head = data.split(b"\r\n\r\n", 1)[0].decode(errors="replace")
     return head.split("\r\n", 1)[0], head
 
